@@ -1,0 +1,26 @@
+# Root config of `pijax-run` / `python -m experiments.run`.
+defaults:
+  - task: viapoint_ndof
+  - algo: pi2
+  - _self_
+
+seed: 0                 # fixes every random draw (initial parameters, exploration)
+runs: 10                # independent runs, vmapped inside one jit-compiled call
+updates: ${task.updates}  # learning updates per run (task default: the thesis's)
+resume: false           # continue from checkpoint.npz in the run dir
+checkpoint_every: 50    # updates between checkpoints (also the jit chunk length)
+x64: false              # run in float64 (jax_enable_x64)
+progress: true          # progress bar on stderr
+debug:
+  stop_after: null      # stop after this many updates as if killed (tests resume)
+
+hydra:
+  run:
+    dir: outputs/${task.name}/${algo.name}/${hydra:job.override_dirname}
+  sweep:
+    dir: multirun/${task.name}/${algo.name}
+    subdir: ${hydra:job.override_dirname}
+  job:
+    config:
+      override_dirname:
+        exclude_keys: [resume, progress, task, algo, debug.stop_after]

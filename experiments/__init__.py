@@ -1,0 +1,1 @@
+"""Experiment runner (Hydra) and reproduction scripts for pijax."""

@@ -1,0 +1,214 @@
+"""Policy Improvement with Path Integrals, PI2 (thesis section 6.3, Table 6.1).
+
+For each block ``d`` (DOF) with basis vectors ``g_t`` and control-cost weight
+``R_d`` (isotropic), one update is:
+
+* ``K`` rollouts with ``theta + eps_t``, ``eps_t ~ N(0, sigma^2)`` (plus ``E``
+  reused elite rollouts, 6.4.4 / 6.7.1, whose exploration is re-expressed
+  relative to the current ``theta`` and whose costs are re-evaluated);
+* ``M_t = R^-1 g g^T / (g^T R^-1 g)`` (Table 6.1);
+* ``S(tau_i) = phi + sum_{j>=i} q_j + 1/2 sum_{j>=i} (theta + M eps)^T R
+  (theta + M eps)`` (eq. 6.23; Table 6.1 starts the control sum at ``i + 1``,
+  which only shifts ``S`` per time step by a term that is almost the same for
+  all rollouts; we follow the equation);
+* ``P = exp(-h (S - min S) / (max S - min S))``, normalised over rollouts,
+  per time step and per block (eqs 6.22, 6.27);
+* ``dtheta_i = sum_k P M eps`` (eq. 6.24), time-averaged with weights
+  ``(N - i) psi_j,i`` (eq. 6.25), ``theta <- theta + dtheta`` (eq. 6.26).
+
+Non-finite rollouts get zero probability and are counted; if every rollout of
+a batch is invalid the update is zero.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from pijax.exploration import NOISE_MODES, sample_eps
+from pijax.learner import Batch, Learner, Samples
+from pijax.task import EpisodicTask
+
+
+@dataclasses.dataclass(frozen=True)
+class PI2Config:
+    """Static PI2 settings.
+
+    Attributes:
+        n_rollouts: new rollouts ``K`` per update (>= 2).
+        n_reuse: elite rollouts ``E`` of the previous update re-evaluated in
+            this one (0 disables reuse).
+        noise_mode: see :mod:`pijax.exploration`.
+    """
+
+    n_rollouts: int = 15
+    n_reuse: int = 0
+    noise_mode: str = "active_basis"
+
+    def __post_init__(self):
+        if self.n_rollouts < 2:
+            raise ValueError(f"PI2 needs at least 2 rollouts per update, got {self.n_rollouts}")
+        if self.n_reuse < 0:
+            raise ValueError(f"n_reuse must be >= 0, got {self.n_reuse}")
+        if self.noise_mode not in NOISE_MODES:
+            raise ValueError(
+                f"unknown noise_mode {self.noise_mode!r}; valid: {', '.join(NOISE_MODES)}"
+            )
+
+
+class PI2Params(NamedTuple):
+    """Sweepable PI2 numbers (arrays; ``vmap`` over them for sweeps).
+
+    Attributes:
+        noise: exploration std ``sigma``, broadcastable to ``[D, B]``.
+        h: sensitivity of eq. 6.27 (thesis: 10).
+        decay: noise annealing ``gamma``: ``sigma_n = sigma gamma^n``.
+    """
+
+    noise: jax.Array
+    h: jax.Array = jnp.asarray(10.0)
+    decay: jax.Array = jnp.asarray(1.0)
+
+
+def pi2_params(noise, h=10.0, decay=1.0) -> PI2Params:
+    """Build :class:`PI2Params`, refusing impossible values before any work."""
+    for name, v in (("noise", noise), ("h", h), ("decay", decay)):
+        arr = jnp.asarray(v)
+        if not bool(jnp.all(jnp.isfinite(arr))) or bool(jnp.any(arr < 0)):
+            raise ValueError(f"PI2 {name} must be finite and >= 0, got {v}")
+    if not 0 < float(decay) <= 1:
+        raise ValueError(f"PI2 decay must be in (0, 1], got {decay}")
+    return PI2Params(jnp.asarray(noise, float), jnp.asarray(h, float), jnp.asarray(decay, float))
+
+
+class PI2State(NamedTuple):
+    """PI2 state.
+
+    Attributes:
+        theta: ``[D, B]`` current parameters.
+        key: PRNG key.
+        n_update: number of updates done (for noise annealing).
+        elite_theta: ``[E, N, D, B]`` parameters of the kept elite rollouts.
+    """
+
+    theta: jax.Array
+    key: jax.Array
+    n_update: jax.Array
+    elite_theta: jax.Array
+
+
+class PI2Info(NamedTuple):
+    """PI2's own diagnostics: ``dtheta: [D, B]``, ``sigma: []`` current noise."""
+
+    dtheta: jax.Array
+    sigma: jax.Array
+
+
+def projected_noise(basis: jax.Array, eps: jax.Array) -> jax.Array:
+    """``M_t eps_t`` with ``M_t = g g^T / (g^T g)`` (isotropic R), ``[..., B]``."""
+    gg = jnp.sum(basis * basis, axis=-1, keepdims=True)
+    ge = jnp.sum(basis * eps, axis=-1, keepdims=True)
+    safe = jnp.where(gg > 0, gg, 1.0)
+    return jnp.where(gg > 0, basis * ge / safe, 0.0)
+
+
+def path_costs(batch: Batch, theta: jax.Array, R: jax.Array) -> jax.Array:
+    """Per-time-step cost-to-go ``S(tau_i)`` of eq. 6.23, ``[K, N, D]``."""
+    m_eps = projected_noise(batch.basis, batch.eps)  # [K, N, D, B]
+    ctrl = 0.5 * R * jnp.sum((theta + m_eps) ** 2, axis=-1)  # [K, N, D]
+    ctrl = jnp.where(batch.valid[:, None, None], ctrl, 0.0)
+    state_part = batch.q[:, :, None] + ctrl  # [K, N, D]
+    to_go = jnp.flip(jnp.cumsum(jnp.flip(state_part, axis=1), axis=1), axis=1)
+    return batch.phi[:, None, None] + to_go
+
+
+def pi2_weights(S: jax.Array, h: jax.Array, valid: jax.Array | None = None) -> jax.Array:
+    """Probabilities ``P(tau_i)`` over rollouts (axis 0), eqs 6.22 and 6.27.
+
+    Args:
+        S: ``[K, ...]`` path costs.
+        h: sensitivity.
+        valid: ``[K]`` mask; invalid or non-finite entries get zero weight.
+
+    Returns:
+        ``P`` of the same shape, non-negative, summing to one over axis 0
+        wherever at least one rollout is valid (all zeros otherwise). Equal
+        costs give uniform weights. Invariant to ``S -> a S + b`` (``a > 0``).
+    """
+    ok = jnp.isfinite(S)
+    if valid is not None:
+        ok = ok & valid.reshape(valid.shape + (1,) * (S.ndim - 1))
+    big = jnp.finfo(S.dtype).max
+    s_min = jnp.min(jnp.where(ok, S, big), axis=0, keepdims=True)
+    s_max = jnp.max(jnp.where(ok, S, -big), axis=0, keepdims=True)
+    span = s_max - s_min
+    safe_span = jnp.where(span > 0, span, 1.0)
+    expo = jnp.where(span > 0, -h * (jnp.where(ok, S, s_min) - s_min) / safe_span, 0.0)
+    w = jnp.where(ok, jnp.exp(expo), 0.0)
+    total = jnp.sum(w, axis=0, keepdims=True)
+    return jnp.where(total > 0, w / jnp.where(total > 0, total, 1.0), 0.0)
+
+
+def time_average(dtheta_t: jax.Array, activation: jax.Array) -> jax.Array:
+    """Eq. 6.25: ``[N, D, B]`` per-step updates -> ``[D, B]`` update."""
+    n = dtheta_t.shape[0]
+    w = (n - jnp.arange(n, dtype=activation.dtype))[:, None, None] * activation
+    denom = jnp.sum(w, axis=0)
+    return jnp.sum(w * dtheta_t, axis=0) / jnp.where(denom > 0, denom, 1.0)
+
+
+def pi2_delta(batch: Batch, theta, R, activation, h) -> jax.Array:
+    """The PI2 parameter update ``dtheta: [D, B]`` (eqs 6.22-6.25)."""
+    S = path_costs(batch, theta, R)  # [K, N, D]
+    P = pi2_weights(S, h, batch.valid)  # [K, N, D]
+    m_eps = projected_noise(batch.basis, batch.eps)  # [K, N, D, B]
+    dtheta_t = jnp.sum(P[..., None] * m_eps, axis=0)  # eq. 6.24, [N, D, B]
+    return time_average(dtheta_t, activation)
+
+
+def make_pi2(config: PI2Config, task: EpisodicTask) -> Learner:
+    """Build PI2 for ``task`` (shapes, R and activations are taken from it)."""
+    spec = task.spec
+    R = jnp.asarray(task.control_weight)
+    activation = jnp.asarray(task.activation)
+    K, E = config.n_rollouts, config.n_reuse
+
+    def init(key, theta0, params: PI2Params) -> PI2State:
+        theta0 = jnp.asarray(theta0, activation.dtype)
+        key, sub = jax.random.split(key)
+        # Before the first update there are no elites: seed the buffer with
+        # extra noisy rollouts so that shapes never change.
+        eps = sample_eps(sub, config.noise_mode, params.noise, activation, E)
+        return PI2State(theta0, key, jnp.zeros((), jnp.int32), theta0 + eps)
+
+    def sigma(state, params):
+        return params.noise * params.decay ** state.n_update.astype(activation.dtype)
+
+    def ask(state: PI2State, params: PI2Params):
+        key, sub = jax.random.split(state.key)
+        eps_new = sample_eps(sub, config.noise_mode, sigma(state, params), activation, K)
+        theta_t = state.theta + eps_new
+        if E:
+            theta_t = jnp.concatenate([theta_t, state.elite_theta], axis=0)
+        samples = Samples(theta_t=theta_t, eps=theta_t - state.theta)
+        return state._replace(key=key), samples
+
+    def tell(state: PI2State, params: PI2Params, batch: Batch):
+        dtheta = pi2_delta(batch, state.theta, R, activation, params.h)
+        elite = state.elite_theta
+        if E:
+            best = jnp.argsort(batch.cost)[:E]  # invalid rollouts have +inf cost
+            elite = batch.theta_t[best]
+        new = PI2State(
+            theta=state.theta + dtheta,  # eq. 6.26
+            key=state.key,
+            n_update=state.n_update + 1,
+            elite_theta=elite,
+        )
+        return new, PI2Info(dtheta=dtheta, sigma=jnp.mean(sigma(state, params)))
+
+    del spec
+    return Learner(name="pi2", n_new_rollouts=K, init=init, ask=ask, tell=tell)

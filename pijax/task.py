@@ -1,0 +1,97 @@
+"""The episodic task interface shared by kinematic and physics (MJX / native) tasks.
+
+A task exposes parameters ``theta: [D, B]`` (``D`` parameter blocks, e.g. one
+DMP per DOF and, for gain-scheduling tasks, one gain schedule per joint;
+``B`` basis functions each) and a **single-rollout** function
+
+    rollout(theta_t: [N, D, B]) -> RolloutResult
+
+that runs one episode with time-varying parameters ``theta + eps_t`` (thesis
+Table 6.1). Learners never call it directly: :func:`batch_rollouts` is the one
+named layer where rollouts are vmapped. A rollout may be pure JAX (kinematic,
+MJX) or a ``jax.pure_callback`` into native MuJoCo; the learner cannot tell.
+
+The immediate cost of Table 6.1 is ``r_t = q_t + 1/2 sum_d R_d |theta_t,d|^2``:
+the task returns ``q`` (state cost, everything that depends on the rollout) and
+the terminal cost ``phi``, and declares the control-cost weights ``R: [D]``
+(isotropic per block, so ``M_t = g g^T / g^T g`` in eq. 6.23).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, NamedTuple, Protocol, runtime_checkable
+
+import jax
+import jax.numpy as jnp
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskSpec:
+    """Static shapes of an episodic task: ``N`` steps, ``D`` blocks, ``B`` basis."""
+
+    n_steps: int
+    n_dof: int
+    n_basis: int
+    dt: float
+
+    @property
+    def theta_shape(self) -> tuple[int, int]:
+        return (self.n_dof, self.n_basis)
+
+
+class RolloutResult(NamedTuple):
+    """What one rollout returns to a learner.
+
+    Attributes:
+        q: state cost per step ``[N]`` (``q_t`` of eq. 6.23, via-point terms
+            included, control cost excluded).
+        phi: terminal cost ``[]``.
+        basis: basis vectors ``g_t`` ``[N, D, B]`` (eq. 6.11; the policy is
+            ``a_t = g_t^T (theta + eps_t)``).
+    """
+
+    q: jax.Array
+    phi: jax.Array
+    basis: jax.Array
+
+
+@runtime_checkable
+class EpisodicTask(Protocol):
+    """What every episodic task provides (kinematic or physics)."""
+
+    name: str
+    spec: TaskSpec
+    control_weight: jax.Array  # R: [D]
+    activation: jax.Array  # kernel activations used for time averaging: [N, D, B]
+    plot_kind: str  # which plot the runner draws for ``describe``
+
+    def initial_theta(self, key: jax.Array) -> jax.Array:
+        """Initial parameters ``[D, B]`` of one run (with per-run noise)."""
+
+    def rollout(self, theta_t: jax.Array) -> RolloutResult:
+        """One episode with time-varying parameters ``[N, D, B]``."""
+
+    def describe(self, theta: jax.Array) -> dict[str, Any]:
+        """NumPy arrays for plots and reports of the noiseless motion of ``theta``."""
+
+
+def control_cost(theta_t: jax.Array, R: jax.Array) -> jax.Array:
+    """``1/2 sum_d R_d |theta_t,d|^2`` per step, ``[N]`` (Table 6.1, r_t)."""
+    return 0.5 * jnp.einsum("d,ndb->n", R, theta_t**2)
+
+
+def trajectory_cost(result: RolloutResult, theta_t: jax.Array, R: jax.Array):
+    """Total cost ``phi + sum_t (q_t + 1/2 theta_t^T R theta_t)`` of one rollout."""
+    return result.phi + jnp.sum(result.q) + jnp.sum(control_cost(theta_t, R))
+
+
+def batch_rollouts(task: EpisodicTask, theta_t: jax.Array) -> RolloutResult:
+    """The named batching layer: ``[K, N, D, B]`` parameters -> batched results."""
+    return jax.vmap(task.rollout)(theta_t)
+
+
+def noiseless_cost(task: EpisodicTask, theta: jax.Array) -> jax.Array:
+    """Cost ``R`` of the noiseless rollout of ``theta: [D, B]`` (Table 6.1, last line)."""
+    theta_t = jnp.broadcast_to(theta, (task.spec.n_steps,) + theta.shape)
+    return trajectory_cost(task.rollout(theta_t), theta_t, task.control_weight)
