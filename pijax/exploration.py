@@ -35,7 +35,7 @@ def sample_eps(
     Args:
         key: PRNG key.
         mode: one of :data:`NOISE_MODES`.
-        sigma: standard deviation, broadcastable to ``[D, B]``.
+        sigma: standard deviation: a scalar, ``[D]`` (one per block) or ``[D, B]``.
         activation: kernel activations ``[N, D, B]`` (for ``active_basis``).
         n_rollouts: ``K``.
 
@@ -43,7 +43,10 @@ def sample_eps(
         ``eps: [K, N, D, B]``.
     """
     n, d, b = activation.shape
-    sigma = jnp.broadcast_to(jnp.asarray(sigma, activation.dtype), (d, b))
+    sigma = jnp.asarray(sigma, activation.dtype)
+    if sigma.ndim == 1:  # one std per block
+        sigma = sigma[:, None]
+    sigma = jnp.broadcast_to(sigma, (d, b))
     if mode == "per_step":
         z = jax.random.normal(key, (n_rollouts, n, d, b), activation.dtype)
         return z * sigma

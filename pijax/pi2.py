@@ -63,7 +63,7 @@ class PI2Params(NamedTuple):
     """Sweepable PI2 numbers (arrays; ``vmap`` over them for sweeps).
 
     Attributes:
-        noise: exploration std ``sigma``, broadcastable to ``[D, B]``.
+        noise: exploration std ``sigma``: scalar, ``[D]`` (per block) or ``[D, B]``.
         h: sensitivity of eq. 6.27 (thesis: 10).
         decay: noise annealing ``gamma``: ``sigma_n = sigma gamma^n``.
     """
