@@ -39,14 +39,66 @@ def _kinematic(factory):
 
 
 TASKS: dict[str, TaskEntry] = {
-    "reach_1dof": TaskEntry("episodic", _kinematic(kinematic.reach_1dof), "1-DOF reach, eq. 6.28"),
+    "reach_1dof": TaskEntry(
+        "episodic", _kinematic(kinematic.reach_1dof), "1-DOF reach, eq. 6.28"
+    ),
     "viapoint_1dof": TaskEntry(
         "episodic", _kinematic(kinematic.viapoint_1dof), "1-DOF via-point, eq. 6.29"
     ),
     "viapoint_ndof": TaskEntry(
-        "episodic", _kinematic(kinematic.viapoint_ndof), "N-DOF planar via-point, eqs 6.30-6.33"
+        "episodic",
+        _kinematic(kinematic.viapoint_ndof),
+        "N-DOF planar via-point, eqs 6.30-6.33",
     ),
 }
+
+
+def _trajopt(factory_name: str):
+    def make(**kw):
+        from envs import trajopt_tasks
+
+        return getattr(trajopt_tasks, factory_name)(**kw)
+
+    return make
+
+
+TASKS.update(
+    {
+        "pendulum": TaskEntry("trajopt", _trajopt("pendulum"), "MJX pendulum swing-up"),
+        "cartpole": TaskEntry(
+            "trajopt", _trajopt("cartpole"), "MJX cart-pole swing-up"
+        ),
+        "unicycle": TaskEntry("trajopt", _trajopt("unicycle"), "crocoddyl's unicycle"),
+    }
+)
+
+
+def _arm(name: str):
+    def make(**kw):
+        from envs import arms  # MuJoCo / MJX only when an arm task is built
+
+        return arms.make_arm_task(arms.ARM_TASKS[name], **kw)
+
+    return make
+
+
+TASKS.update(
+    {
+        "arm3_waypoints": TaskEntry(
+            "episodic",
+            _arm("arm3_waypoints"),
+            "3-DOF arm, joint way-points + gains, 6.6.1",
+        ),
+        "arm6_waypoint": TaskEntry(
+            "episodic",
+            _arm("arm6_waypoint"),
+            "6-DOF arm, task-space way-point + gains, 6.6.2",
+        ),
+        "door": TaskEntry(
+            "episodic", _arm("door"), "7-DOF arm opens a door, gains, 6.7.1"
+        ),
+    }
+)
 
 
 def register_task(name: str, entry: TaskEntry) -> None:
@@ -56,7 +108,9 @@ def register_task(name: str, entry: TaskEntry) -> None:
 
 def get_task_entry(name: str) -> TaskEntry:
     if name not in TASKS:
-        raise ValueError(f"unknown task {name!r}; valid tasks: {', '.join(sorted(TASKS))}")
+        raise ValueError(
+            f"unknown task {name!r}; valid tasks: {', '.join(sorted(TASKS))}"
+        )
     return TASKS[name]
 
 

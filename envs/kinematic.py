@@ -39,8 +39,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from pijax import dmp
-from pijax.task import RolloutResult, TaskSpec
+from pijax import dmp, dmp_task
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,13 +68,9 @@ class DMPTaskSettings:
         )
 
 
-class DMPTask:
-    """A kinematic task: ``D`` DMPs from ``y0`` to ``goal``, costs from ``cost_fn``.
-
-    ``cost_fn(traj: DMPTrajectory) -> (q [N], phi [])`` gives the state and
-    terminal costs; the control cost ``1/2 R_d theta^T theta`` is declared by
-    ``control_weight``.
-    """
+class DMPTask(dmp_task.DMPTask):
+    """A kinematic task built from :class:`DMPTaskSettings` (see
+    :class:`pijax.dmp_task.DMPTask`); keeps the settings for reports."""
 
     def __init__(
         self,
@@ -89,57 +84,34 @@ class DMPTask:
         plot_kind: str = "dmp",
         describe_fn=None,
     ):
-        self.name = name
-        self.plot_kind = plot_kind
         self.settings = settings
-        self.y0 = jnp.asarray(y0, float)
-        self.goal = jnp.asarray(goal, float)
-        n_dof = int(self.y0.shape[0])
-        self.dmp = settings.dmp_config(n_dof)
-        self.spec = TaskSpec(
-            n_steps=self.dmp.n_steps, n_dof=n_dof, n_basis=settings.n_basis, dt=settings.dt
+        super().__init__(
+            settings.dmp_config(len(np.atleast_1d(y0))),
+            y0,
+            goal,
+            cost_fn,
+            control_weight,
+            name=name,
+            init_noise=settings.init_noise,
+            info=info,
+            plot_kind=plot_kind,
+            describe_fn=describe_fn,
         )
-        self.control_weight = jnp.asarray(control_weight, float)
-        self.activation = jnp.broadcast_to(
-            dmp.activations(self.dmp)[:, None, :], (self.spec.n_steps, n_dof, settings.n_basis)
-        )
-        self.cost_fn = cost_fn
-        self.describe_fn = describe_fn
-        self.info = dict(info or {})
-        demo = dmp.min_jerk(np.asarray(self.y0), np.asarray(self.goal), settings.duration, settings.dt)
-        self.theta_min_jerk = dmp.fit(self.dmp, demo)
-
-    def initial_theta(self, key: jax.Array) -> jax.Array:
-        noise = jax.random.normal(key, self.theta_min_jerk.shape, self.theta_min_jerk.dtype)
-        return self.theta_min_jerk + self.settings.init_noise * noise
-
-    def trajectory(self, theta_t: jax.Array) -> dmp.DMPTrajectory:
-        return dmp.rollout(self.dmp, self.y0, self.goal, theta_t)
-
-    def rollout(self, theta_t: jax.Array) -> RolloutResult:
-        traj = self.trajectory(theta_t)
-        q, phi = self.cost_fn(traj)
-        return RolloutResult(q=q, phi=phi, basis=traj.basis)
-
-    def describe(self, theta: jax.Array) -> dict[str, Any]:
-        traj = self.trajectory(theta)
-        t = np.arange(self.spec.n_steps + 1) * self.spec.dt
-        out = {"t": t, "y": np.asarray(traj.y), "yd": np.asarray(traj.yd)}
-        out.update(self.info)
-        if self.describe_fn is not None:
-            out.update({k: np.asarray(v) for k, v in self.describe_fn(traj).items()})
-        return out
 
 
 def _step_index(settings: DMPTaskSettings, time_s: float) -> int:
     idx = int(round(time_s / settings.dt))
     n = int(round(settings.duration / settings.dt))
     if not 0 <= idx <= n:
-        raise ValueError(f"via-point time {time_s} s outside the movement [0, {settings.duration}]")
+        raise ValueError(
+            f"via-point time {time_s} s outside the movement [0, {settings.duration}]"
+        )
     return idx
 
 
-def reach_1dof(settings: DMPTaskSettings = DMPTaskSettings(), goal: float = 1.0) -> DMPTask:
+def reach_1dof(
+    settings: DMPTaskSettings = DMPTaskSettings(), goal: float = 1.0
+) -> DMPTask:
     """1-DOF reaching task, eq. 6.28 (y0 = 0, g = 1, 0.5 s, 10 basis functions)."""
 
     def cost(traj):
@@ -185,8 +157,8 @@ def semicircle_angle(dof: int) -> float:
 
 
 def forward_kinematics(angles: jax.Array) -> jax.Array:
-    """Planar chain of ``d`` links of length ``1/d``: joint positions ``[..., d + 1, 2]``
-    (eq. 6.30: the last row is the end effector)."""
+    """Joint positions ``[..., d + 1, 2]`` of a planar chain of ``d`` links of
+    length ``1/d`` (eq. 6.30: the last row is the end effector)."""
     d = angles.shape[-1]
     absolute = jnp.cumsum(angles, axis=-1)
     steps = jnp.stack([jnp.cos(absolute), jnp.sin(absolute)], axis=-1) / d
@@ -212,7 +184,9 @@ def viapoint_ndof(
     def cost(traj):
         q = 0.1 * jnp.sum(w_norm * traj.f**2, axis=-1)  # eq. 6.31, acceleration part
         ee = forward_kinematics(traj.y[idx])[-1]  # eq. 6.30
-        q = q.at[min(idx, q.shape[0] - 1)].add(1e8 * jnp.sum((via_arr - ee) ** 2))  # 6.32
+        q = q.at[min(idx, q.shape[0] - 1)].add(
+            1e8 * jnp.sum((via_arr - ee) ** 2)
+        )  # 6.32
         return q, jnp.zeros((), q.dtype)  # eq. 6.33
 
     goal = np.full(dof, semicircle_angle(dof))

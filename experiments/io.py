@@ -69,12 +69,18 @@ def save_pytree(path, tree, **extra) -> None:
 
 
 def load_pytree(path, like):
-    """Load a checkpoint written by :func:`save_pytree` into the structure of ``like``."""
+    """Load a :func:`save_pytree` checkpoint into the structure of ``like``."""
     with np.load(path, allow_pickle=False) as data:
         leaves_like, treedef = jax.tree_util.tree_flatten(like)
         leaves = [data[f"leaf_{i:04d}"] for i in range(len(leaves_like))]
         for a, b in zip(leaves, leaves_like, strict=True):
             if a.shape != np.shape(b):
-                raise ValueError(f"checkpoint leaf shape {a.shape} != expected {np.shape(b)}")
-        extra = {k[len("extra_"):]: data[k] for k in data.files if k.startswith("extra_")}
-    return jax.tree_util.tree_unflatten(treedef, [jax.numpy.asarray(x) for x in leaves]), extra
+                raise ValueError(
+                    f"checkpoint leaf shape {a.shape} != expected {np.shape(b)}"
+                )
+        extra = {
+            k[len("extra_") :]: data[k] for k in data.files if k.startswith("extra_")
+        }
+    return jax.tree_util.tree_unflatten(
+        treedef, [jax.numpy.asarray(x) for x in leaves]
+    ), extra

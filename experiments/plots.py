@@ -16,7 +16,9 @@ import numpy as np  # noqa: E402
 def save_figure(fig, path) -> None:
     """Save a figure atomically and close it."""
     path = pathlib.Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    fd, tmp = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix
+    )
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110, bbox_inches="tight")
@@ -76,14 +78,18 @@ def plot_dmp_trajectories(path, described: dict[str, dict], title: str = "") -> 
     save_figure(fig, path)
 
 
-def planar_arm_paths(ax, described: dict[str, dict], strobe: str | None, n_strobe: int = 8):
-    """End-effector paths, with a stroboscopic arm for ``described[strobe]`` (Fig. 6.3b).
+def planar_arm_paths(
+    ax, described: dict[str, dict], strobe: str | None, n_strobe: int = 8
+):
+    """End-effector paths, stroboscopic arm for ``described[strobe]`` (Fig. 6.3b).
 
     Each ``described[label]["points"]`` holds joint positions ``[T, d + 1, 2]``.
     """
     for label, d in described.items():
         pts = d["points"]
-        ax.plot(pts[:, -1, 0], pts[:, -1, 1], label=label, lw=2 if label == strobe else 1)
+        ax.plot(
+            pts[:, -1, 0], pts[:, -1, 1], label=label, lw=2 if label == strobe else 1
+        )
     if strobe is not None:
         pts = described[strobe]["points"]
         for k in np.linspace(0, len(pts) - 1, n_strobe).astype(int):
@@ -105,14 +111,24 @@ def _plot_planar_arm(path, described, title):
     save_figure(fig, path)
 
 
+def _plot_arm_gains(path, described, title):
+    from experiments import plots_arms  # arm tasks: joints and gain schedules
+
+    plots_arms.plot_arm_gains(path, described, title)
+
+
 # plot_kind (declared by each task) -> trajectory plotter; later tasks add theirs.
 TRAJECTORY_PLOTTERS = {"dmp": plot_dmp_trajectories, "planar_arm": _plot_planar_arm}
+TRAJECTORY_PLOTTERS["arm_gains"] = _plot_arm_gains
 
 
-def plot_trajectory(path, plot_kind: str, described: dict[str, dict], title: str = "") -> None:
-    """The runner's ``trajectory.png``, drawn by the plotter of the task's ``plot_kind``."""
+def plot_trajectory(
+    path, plot_kind: str, described: dict[str, dict], title: str = ""
+) -> None:
+    """The runner's ``trajectory.png``, drawn by the task's ``plot_kind`` plotter."""
     if plot_kind not in TRAJECTORY_PLOTTERS:
         raise ValueError(
-            f"no trajectory plot for plot_kind {plot_kind!r}; known: {sorted(TRAJECTORY_PLOTTERS)}"
+            f"no trajectory plot for plot_kind {plot_kind!r}; "
+            f"known: {sorted(TRAJECTORY_PLOTTERS)}"
         )
     TRAJECTORY_PLOTTERS[plot_kind](path, described, title)

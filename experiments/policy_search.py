@@ -64,7 +64,9 @@ def run(cfg: dict, out_dir: pathlib.Path, task, learner, params) -> dict[str, An
     n_runs, n_updates = int(cfg["runs"]), int(cfg["updates"])
     chunk = min(int(cfg["checkpoint_every"]), n_updates)
     stop_after = (cfg.get("debug") or {}).get("stop_after")
-    cfg_hash = io.config_hash({k: v for k, v in cfg.items() if k not in ("resume", "progress", "debug")})
+    cfg_hash = io.config_hash(
+        {k: v for k, v in cfg.items() if k not in ("resume", "progress", "debug")}
+    )
     ckpt_path = out_dir / CHECKPOINT
 
     master = jax.random.PRNGKey(int(cfg["seed"]))
@@ -145,8 +147,12 @@ def run(cfg: dict, out_dir: pathlib.Path, task, learner, params) -> dict[str, An
         "learning_curve": curve.mean(axis=0),
         "learning_curve_std": curve.std(axis=0),
         "initial_cost_mean": float(initial_cost.mean()),
-        "final_cost_mean": float(curve[finite, -1].mean()) if finite.any() else float("nan"),
-        "final_cost_std": float(curve[finite, -1].std()) if finite.any() else float("nan"),
+        "final_cost_mean": float(curve[finite, -1].mean())
+        if finite.any()
+        else float("nan"),
+        "final_cost_std": float(curve[finite, -1].std())
+        if finite.any()
+        else float("nan"),
         "final_costs": curve[:, -1],
         "nan_rollouts": int(nan_counts.sum()),
         "diverged_runs": int((~finite).sum()),
@@ -154,7 +160,12 @@ def run(cfg: dict, out_dir: pathlib.Path, task, learner, params) -> dict[str, An
         "config": cfg,
     }
     final_theta = np.asarray(state.theta)
-    io.write_npz(out_dir / "result.npz", theta0=np.asarray(theta0), theta=final_theta, curve=curve)
+    io.write_npz(
+        out_dir / "result.npz",
+        theta0=np.asarray(theta0),
+        theta=final_theta,
+        curve=curve,
+    )
     io.write_json(out_dir / "metrics.json", metrics)
 
     label = f"{cfg['algo']['name']} ({n_runs} runs)"
@@ -167,5 +178,7 @@ def run(cfg: dict, out_dir: pathlib.Path, task, learner, params) -> dict[str, An
         "initial": task.describe(jnp.asarray(theta0[0])),
         f"after {n_updates} updates": task.describe(jnp.asarray(final_theta[0])),
     }
-    plots.plot_trajectory(out_dir / "trajectory.png", task.plot_kind, described, cfg["task"]["name"])
+    plots.plot_trajectory(
+        out_dir / "trajectory.png", task.plot_kind, described, cfg["task"]["name"]
+    )
     return metrics

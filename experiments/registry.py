@@ -25,15 +25,19 @@ class AlgoEntry:
         build: ``(algo_cfg: dict, task) -> (learner_or_solver, params)``; must
             validate the settings and raise ``ValueError`` before any work.
         doc: one line for listings.
+        validate: optional ``(algo_cfg: dict) -> None`` run before the task is
+            built, raising ``ValueError`` for impossible settings (so bad input
+            fails before any JAX work at all).
     """
 
     kind: str
     build: Callable[[dict, Any], tuple[Any, Any]]
     doc: str
+    validate: Callable[[dict], None] | None = None
 
 
-def _build_pi2(cfg: dict, task):
-    from pijax.pi2 import PI2Config, make_pi2, pi2_params
+def _pi2_settings(cfg: dict):
+    from pijax.pi2 import PI2Config, pi2_params
 
     config = PI2Config(
         n_rollouts=int(cfg["rollouts"]),
@@ -41,12 +45,108 @@ def _build_pi2(cfg: dict, task):
         noise_mode=str(cfg.get("noise_mode", "active_basis")),
     )
     params = pi2_params(cfg["noise"], cfg.get("h", 10.0), cfg.get("decay", 1.0))
+    return config, params
+
+
+def _build_pi2(cfg: dict, task):
+    from pijax.pi2 import make_pi2
+
+    config, params = _pi2_settings(cfg)
     return make_pi2(config, task), params
 
 
+def _build_trajopt(cfg: dict, task):
+    from experiments import trajopt
+
+    return trajopt.build(cfg, task)
+
+
+def _validate_trajopt(cfg: dict) -> None:
+    from experiments import trajopt
+
+    trajopt.settings(cfg)
+
+
+def _trajopt_entry(doc: str) -> AlgoEntry:
+    return AlgoEntry("trajopt", _build_trajopt, doc, validate=_validate_trajopt)
+
+
 ALGORITHMS: dict[str, AlgoEntry] = {
-    "pi2": AlgoEntry("policy_search", _build_pi2, "PI2, thesis Table 6.1"),
+    "pi2": AlgoEntry(
+        "policy_search", _build_pi2, "PI2, thesis Table 6.1", validate=_pi2_settings
+    ),
+    "ilqr": _trajopt_entry("iLQR, thesis Table 2.1 (first-order dynamics)"),
+    "ilqg": _trajopt_entry("iLQG, thesis Table 8.1 / eqs 8.6-8.7"),
+    "ddp": _trajopt_entry("DDP, thesis eq. 2.92"),
+    "sddp": _trajopt_entry("stochastic DDP, thesis eq. 2.89"),
 }
+
+
+# --- policy-gradient baselines (thesis chapter 5) and PoWER -----------------
+
+
+def _pg_settings(cfg: dict):
+    from pijax.policy_gradient import PGConfig, pg_params
+
+    config = PGConfig(
+        n_rollouts=int(cfg["rollouts"]),
+        noise_mode=str(cfg.get("noise_mode", "active_basis")),
+        optimizer=str(cfg.get("optimizer", "sgd")),
+        per_block=bool(cfg.get("per_block", True)),
+    )
+    params = pg_params(cfg["noise"], cfg["lr"], cfg.get("decay", 1.0), cfg["name"])
+    return config, params
+
+
+def _pg_builder(module_name: str, make_name: str):
+    def build(cfg: dict, task):
+        import importlib
+
+        config, params = _pg_settings(cfg)
+        make = getattr(importlib.import_module(f"pijax.{module_name}"), make_name)
+        return make(config, task), params
+
+    return build
+
+
+def _power_settings(cfg: dict):
+    from pijax.power import PoWERConfig, power_params
+
+    config = PoWERConfig(
+        n_rollouts=int(cfg["rollouts"]),
+        n_best=int(cfg.get("n_best", 10)),
+        noise_mode=str(cfg.get("noise_mode", "active_basis")),
+    )
+    return config, power_params(cfg["noise"], cfg["lam"], cfg.get("decay", 1.0))
+
+
+def _build_power(cfg: dict, task):
+    from pijax.power import make_power
+
+    config, params = _power_settings(cfg)
+    return make_power(config, task), params
+
+
+def _pg_entry(module: str, doc: str) -> AlgoEntry:
+    return AlgoEntry(
+        "policy_search", _pg_builder(module, f"make_{module}"), doc, _pg_settings
+    )
+
+
+ALGORITHMS.update(
+    {
+        "fd": _pg_entry("fd", "finite-difference gradient by regression, 5.1"),
+        "reinforce": _pg_entry("reinforce", "episodic REINFORCE, opt. baseline, 5.2"),
+        "gpomdp": _pg_entry("gpomdp", "GPOMDP, time-dependent optimal baseline, 5.3"),
+        "enac": _pg_entry("enac", "episodic Natural Actor-Critic, eq. 5.16"),
+        "power": AlgoEntry(
+            "policy_search",
+            _build_power,
+            "PoWER (Kober & Peters), reward exp(-R / lambda)",
+            _power_settings,
+        ),
+    }
+)
 
 
 def register_algorithm(name: str, entry: AlgoEntry) -> None:

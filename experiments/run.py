@@ -18,13 +18,15 @@ import logging
 import pathlib
 import sys
 
-import pijax  # noqa: F401  (sets XLA_FLAGS before any JAX computation)
-
 import hydra  # noqa: E402
 from omegaconf import DictConfig, OmegaConf  # noqa: E402
 
+import pijax  # noqa: F401  (sets XLA_FLAGS before any JAX computation)
+
 log = logging.getLogger("pijax")
-logging.getLogger("jax._src.xla_bridge").setLevel(logging.WARNING)  # no TPU/GPU probing noise
+logging.getLogger("jax._src.xla_bridge").setLevel(
+    logging.WARNING
+)  # no TPU/GPU probing noise
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 3
@@ -57,10 +59,13 @@ def build(cfg: dict):
         )
         raise ValueError(
             f"algorithm {algo_name!r} ({algo_entry.kind}) cannot solve task "
-            f"{task_name!r} ({task_entry.kind}); tasks it can solve: {', '.join(compatible)}"
+            f"{task_name!r} ({task_entry.kind}); "
+            f"tasks it can solve: {', '.join(compatible)}"
         )
     if algo_entry.kind == "policy_search":
         policy_search.validate(cfg)
+    if algo_entry.validate is not None:
+        algo_entry.validate(cfg["algo"])
     task = envs.make_task(task_name, **cfg["task"])
     obj, params = algo_entry.build(cfg["algo"], task)
     return algo_entry.kind, task, obj, params

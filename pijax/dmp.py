@@ -164,7 +164,9 @@ def basis_vectors(cfg: DMPConfig, y0: jax.Array, goal: jax.Array) -> jax.Array:
     x = phase(cfg)[:-1, None]
     normalised = psi * x / jnp.sum(psi, axis=-1, keepdims=True)  # [N, B]
     if cfg.modified:
-        scale = jnp.full_like(jnp.asarray(goal, dtype=psi.dtype), cfg.alpha_z * cfg.beta_z)
+        scale = jnp.full_like(
+            jnp.asarray(goal, dtype=psi.dtype), cfg.alpha_z * cfg.beta_z
+        )
     else:
         scale = goal - y0
     return normalised[:, None, :] * scale[None, :, None]
@@ -254,7 +256,8 @@ def fit(
         y_demo = y_demo[:, None]
     if y_demo.shape != (cfg.n_steps + 1, cfg.n_dof):
         raise ValueError(
-            f"demonstration must be [{cfg.n_steps + 1}, {cfg.n_dof}], got {y_demo.shape}"
+            f"demonstration must be [{cfg.n_steps + 1}, {cfg.n_dof}], "
+            f"got {y_demo.shape}"
         )
     y0 = y_demo[0]
     goal = y_demo[-1] if goal is None else jnp.asarray(goal, dtype=y0.dtype)
@@ -280,7 +283,7 @@ def fit(
 
 
 def min_jerk(y0, goal, duration: float, dt: float) -> np.ndarray:
-    """Minimum-jerk trajectory ``[N + 1, D]`` from rest at ``y0`` to rest at ``goal``."""
+    """Minimum-jerk trajectory ``[N + 1, D]`` from rest at ``y0`` to rest at goal."""
     y0 = np.atleast_1d(np.asarray(y0, dtype=float))
     goal = np.atleast_1d(np.asarray(goal, dtype=float))
     n = int(round(duration / dt))
@@ -344,6 +347,7 @@ def rhythmic_rollout(
     anchor: jax.Array,
     theta: jax.Array,
     amplitude: float | jax.Array = 1.0,
+    v_start: float = 1.0,
 ) -> RhythmicTrajectory:
     """Integrate a rhythmic DMP (eqs 6.4-6.6) from rest at ``y0``.
 
@@ -351,6 +355,8 @@ def rhythmic_rollout(
         y0: ``[D]`` start; anchor: ``[D]`` set point ``g`` of the oscillation.
         theta: ``[D, B]`` weights (or ``[N, D, B]``).
         amplitude: ``r`` of the amplitude oscillator (scales the forcing).
+        v_start: initial radius of ``(v1, v2)`` as a fraction of ``r`` (1: on the
+            limit cycle; any value > 0 converges to it).
     """
     y0 = jnp.asarray(y0, dtype=jnp.result_type(float))
     anchor = jnp.asarray(anchor, dtype=y0.dtype)
@@ -367,16 +373,20 @@ def rhythmic_rollout(
         g_vec = psi / jnp.sum(psi) * r  # eq. 6.6 basis
         f = th @ g_vec  # [D]
         rho = jnp.sqrt(jnp.sum(v**2))
-        radial = -cfg.mu * (rho - r) / rho  # eqs 6.4-6.5
-        vdot = jnp.stack([radial * v[0] - v[1], radial * v[1] + v[0]]) / tau
+        radial = -cfg.mu * (rho - r) / rho  # eqs 6.4-6.5: radial part ...
+        # ... integrated by Euler, the rotational part (v1' = -v2, v2' = v1)
+        # exactly, so that the limit cycle has radius r and period 2 pi tau.
+        c_, s_ = jnp.cos(dt / tau), jnp.sin(dt / tau)
+        v_rot = jnp.stack([c_ * v[0] - s_ * v[1], s_ * v[0] + c_ * v[1]])
+        v_next = v_rot * (1.0 + dt * radial / tau)
         zdot = K * (anchor - y) - Dz * z + f
         z_new = z + dt * zdot / tau
         y_new = y + dt * z_new / tau
-        new = (phi + dt / tau, v + dt * vdot, y_new, z_new)
-        out = (phi + dt / tau, v + dt * vdot, y_new, z_new / tau, zdot / tau**2, f, psi)
+        new = (phi + dt / tau, v_next, y_new, z_new)
+        out = (phi + dt / tau, v_next, y_new, z_new / tau, zdot / tau**2, f, psi)
         return new, out + (jnp.broadcast_to(g_vec, th.shape),)
 
-    v0 = jnp.array([r, 0.0], dtype=y0.dtype) * jnp.ones(2, dtype=y0.dtype)
+    v0 = jnp.stack([jnp.asarray(v_start, y0.dtype) * r, jnp.zeros((), y0.dtype)])
     zero = jnp.zeros_like(y0)
     init = (jnp.zeros((), y0.dtype), v0, y0, zero)
     _, (phis, vs, ys, yds, ydds, fs, psis, gs) = jax.lax.scan(step, init, theta)

@@ -133,7 +133,9 @@ def update(learner: Learner, task: EpisodicTask, state, params):
     batch = make_batch(task, samples)
     state, extra = learner.tell(state, params, batch)
     n_valid = jnp.sum(batch.valid)
-    mean_cost = jnp.sum(jnp.where(batch.valid, batch.cost, 0.0)) / jnp.maximum(n_valid, 1)
+    mean_cost = jnp.sum(jnp.where(batch.valid, batch.cost, 0.0)) / jnp.maximum(
+        n_valid, 1
+    )
     info = StepInfo(
         eval_cost=noiseless_cost(task, state.theta),
         mean_cost=mean_cost,

@@ -27,8 +27,9 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
-from pijax.exploration import NOISE_MODES, sample_eps
+from pijax.exploration import NOISE_MODES, make_sampler
 from pijax.learner import Batch, Learner, Samples
 from pijax.task import EpisodicTask
 
@@ -50,12 +51,15 @@ class PI2Config:
 
     def __post_init__(self):
         if self.n_rollouts < 2:
-            raise ValueError(f"PI2 needs at least 2 rollouts per update, got {self.n_rollouts}")
+            raise ValueError(
+                f"PI2 needs at least 2 rollouts per update, got {self.n_rollouts}"
+            )
         if self.n_reuse < 0:
             raise ValueError(f"n_reuse must be >= 0, got {self.n_reuse}")
         if self.noise_mode not in NOISE_MODES:
             raise ValueError(
-                f"unknown noise_mode {self.noise_mode!r}; valid: {', '.join(NOISE_MODES)}"
+                f"unknown noise_mode {self.noise_mode!r}; "
+                f"valid: {', '.join(NOISE_MODES)}"
             )
 
 
@@ -76,12 +80,14 @@ class PI2Params(NamedTuple):
 def pi2_params(noise, h=10.0, decay=1.0) -> PI2Params:
     """Build :class:`PI2Params`, refusing impossible values before any work."""
     for name, v in (("noise", noise), ("h", h), ("decay", decay)):
-        arr = jnp.asarray(v)
-        if not bool(jnp.all(jnp.isfinite(arr))) or bool(jnp.any(arr < 0)):
+        arr = np.asarray(v, dtype=float)  # NumPy: validation compiles nothing
+        if not np.all(np.isfinite(arr)) or np.any(arr < 0):
             raise ValueError(f"PI2 {name} must be finite and >= 0, got {v}")
     if not 0 < float(decay) <= 1:
         raise ValueError(f"PI2 decay must be in (0, 1], got {decay}")
-    return PI2Params(jnp.asarray(noise, float), jnp.asarray(h, float), jnp.asarray(decay, float))
+    return PI2Params(
+        jnp.asarray(noise, float), jnp.asarray(h, float), jnp.asarray(decay, float)
+    )
 
 
 class PI2State(NamedTuple):
@@ -109,23 +115,36 @@ class PI2Info(NamedTuple):
 
 def projected_noise(basis: jax.Array, eps: jax.Array) -> jax.Array:
     """``M_t eps_t`` with ``M_t = g g^T / (g^T g)`` (isotropic R), ``[..., B]``."""
-    gg = jnp.sum(basis * basis, axis=-1, keepdims=True)
-    ge = jnp.sum(basis * eps, axis=-1, keepdims=True)
-    safe = jnp.where(gg > 0, gg, 1.0)
-    return jnp.where(gg > 0, basis * ge / safe, 0.0)
+    return basis * _coefficient(basis, eps)[..., None]
+
+
+def _coefficient(basis: jax.Array, v: jax.Array) -> jax.Array:
+    """``g^T v / g^T g`` (0 where ``g = 0``): ``M v = g * coefficient``, ``[...]``."""
+    gg = jnp.sum(basis * basis, axis=-1)
+    gv = jnp.sum(basis * v, axis=-1)
+    return jnp.where(gg > 0, gv / jnp.where(gg > 0, gg, 1.0), 0.0)
 
 
 def path_costs(batch: Batch, theta: jax.Array, R: jax.Array) -> jax.Array:
     """Per-time-step cost-to-go ``S(tau_i)`` of eq. 6.23, ``[K, N, D]``."""
-    m_eps = projected_noise(batch.basis, batch.eps)  # [K, N, D, B]
-    ctrl = 0.5 * R * jnp.sum((theta + m_eps) ** 2, axis=-1)  # [K, N, D]
-    ctrl = jnp.where(batch.valid[:, None, None], ctrl, 0.0)
-    state_part = batch.q[:, :, None] + ctrl  # [K, N, D]
+    return _path_costs(batch, theta, R, _coefficient(batch.basis, batch.eps))
+
+
+def _path_costs(batch: Batch, theta, R, coef) -> jax.Array:
+    # |theta + M eps|^2 = |theta|^2 + 2 c g^T theta + c^2 g^T g, c = g^T eps / g^T g;
+    # expanded so that no [K, N, D, B] array is formed.
+    g_theta = jnp.einsum("kndb,db->knd", batch.basis, theta)
+    gg = jnp.sum(batch.basis * batch.basis, axis=-1)
+    sq = jnp.sum(theta * theta, axis=-1) + 2.0 * coef * g_theta + coef**2 * gg
+    ctrl = jnp.where(batch.valid[:, None, None], 0.5 * R * sq, 0.0)  # [K, N, D]
+    state_part = batch.q[:, :, None] + ctrl
     to_go = jnp.flip(jnp.cumsum(jnp.flip(state_part, axis=1), axis=1), axis=1)
     return batch.phi[:, None, None] + to_go
 
 
-def pi2_weights(S: jax.Array, h: jax.Array, valid: jax.Array | None = None) -> jax.Array:
+def pi2_weights(
+    S: jax.Array, h: jax.Array, valid: jax.Array | None = None
+) -> jax.Array:
     """Probabilities ``P(tau_i)`` over rollouts (axis 0), eqs 6.22 and 6.27.
 
     Args:
@@ -162,10 +181,10 @@ def time_average(dtheta_t: jax.Array, activation: jax.Array) -> jax.Array:
 
 def pi2_delta(batch: Batch, theta, R, activation, h) -> jax.Array:
     """The PI2 parameter update ``dtheta: [D, B]`` (eqs 6.22-6.25)."""
-    S = path_costs(batch, theta, R)  # [K, N, D]
-    P = pi2_weights(S, h, batch.valid)  # [K, N, D]
-    m_eps = projected_noise(batch.basis, batch.eps)  # [K, N, D, B]
-    dtheta_t = jnp.sum(P[..., None] * m_eps, axis=0)  # eq. 6.24, [N, D, B]
+    coef = _coefficient(batch.basis, batch.eps)  # M eps = g * coef, [K, N, D]
+    S = _path_costs(batch, theta, R, coef)  # eq. 6.23, [K, N, D]
+    P = pi2_weights(S, h, batch.valid)  # eqs 6.22, 6.27, [K, N, D]
+    dtheta_t = jnp.einsum("knd,kndb->ndb", P * coef, batch.basis)  # eq. 6.24
     return time_average(dtheta_t, activation)
 
 
@@ -176,12 +195,14 @@ def make_pi2(config: PI2Config, task: EpisodicTask) -> Learner:
     activation = jnp.asarray(task.activation)
     K, E = config.n_rollouts, config.n_reuse
 
+    sample = make_sampler(config.noise_mode, activation)
+
     def init(key, theta0, params: PI2Params) -> PI2State:
         theta0 = jnp.asarray(theta0, activation.dtype)
         key, sub = jax.random.split(key)
         # Before the first update there are no elites: seed the buffer with
         # extra noisy rollouts so that shapes never change.
-        eps = sample_eps(sub, config.noise_mode, params.noise, activation, E)
+        eps = sample(sub, params.noise, E)
         return PI2State(theta0, key, jnp.zeros((), jnp.int32), theta0 + eps)
 
     def sigma(state, params):
@@ -189,11 +210,10 @@ def make_pi2(config: PI2Config, task: EpisodicTask) -> Learner:
 
     def ask(state: PI2State, params: PI2Params):
         key, sub = jax.random.split(state.key)
-        eps_new = sample_eps(sub, config.noise_mode, sigma(state, params), activation, K)
-        theta_t = state.theta + eps_new
-        if E:
-            theta_t = jnp.concatenate([theta_t, state.elite_theta], axis=0)
-        samples = Samples(theta_t=theta_t, eps=theta_t - state.theta)
+        eps = sample(sub, sigma(state, params), K)
+        if E:  # reused rollouts: their exploration relative to the current theta
+            eps = jnp.concatenate([eps, state.elite_theta - state.theta], axis=0)
+        samples = Samples(theta_t=state.theta + eps, eps=eps)
         return state._replace(key=key), samples
 
     def tell(state: PI2State, params: PI2Params, batch: Batch):

@@ -92,6 +92,6 @@ def batch_rollouts(task: EpisodicTask, theta_t: jax.Array) -> RolloutResult:
 
 
 def noiseless_cost(task: EpisodicTask, theta: jax.Array) -> jax.Array:
-    """Cost ``R`` of the noiseless rollout of ``theta: [D, B]`` (Table 6.1, last line)."""
+    """Cost ``R`` of the noiseless rollout of ``theta: [D, B]`` (Table 6.1, end)."""
     theta_t = jnp.broadcast_to(theta, (task.spec.n_steps,) + theta.shape)
     return trajectory_cost(task.rollout(theta_t), theta_t, task.control_weight)

@@ -6,8 +6,8 @@ float32 and float64 JAX. ``import pijax`` first so that its XLA flag is set
 before JAX's backend starts.
 """
 
-import pijax  # noqa: F401
-
 import jax  # noqa: E402
+
+import pijax  # noqa: F401
 
 jax.config.update("jax_enable_x64", True)

@@ -1,13 +1,18 @@
 # PI2, thesis Table 6.1. `noise` is the exploration std; it defaults to the
 # value tuned for the task (below), as the thesis tuned noise per task.
 name: pi2
-rollouts: 15            # K new rollouts per update (thesis: 15)
-reuse: 0                # elite rollouts kept and re-evaluated (6.4.4, 6.7.1)
+rollouts: ${oc.select:algo.tuned.${task.name}.rollouts,15}  # K new rollouts per update (thesis: 15)
+reuse: ${oc.select:algo.tuned.${task.name}.reuse,0}  # elite rollouts kept and re-evaluated (6.4.4, 6.7.1)
 noise_mode: active_basis  # noise on the most active basis function (6.4)
 h: 10.0                 # eq. 6.27
-decay: 1.0              # noise annealing sigma * decay^n
+decay: ${oc.select:algo.tuned.${task.name}.decay,1.0}  # noise annealing sigma * decay^n
 tuned:
   reach_1dof: {noise: 0.1}
   viapoint_1dof: {noise: 0.1}
   viapoint_ndof: {noise: 0.1}
+  # arm tasks (envs/arms.py): noise per block, [DMP blocks x J, gain blocks x J];
+  # thesis 6.6: 4 noisy rollouts per update; 6.7.1: 5 new + 5 reused, gamma 0.99
+  arm3_waypoints: {noise: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0], rollouts: 4}
+  arm6_waypoint: {noise: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 10.0, 10.0, 10.0, 10.0, 4.0, 1.0], rollouts: 4}
+  door: {noise: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 20.0, 20.0, 10.0, 10.0, 3.0, 3.0, 3.0], rollouts: 5, reuse: 5, decay: 0.99}
 noise: ${oc.select:algo.tuned.${task.name}.noise,0.1}

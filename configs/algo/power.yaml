@@ -1,0 +1,12 @@
+# PoWER (Kober & Peters), reward Q = exp(-R / lambda) (thesis 6.4.2), with an
+# importance-sampling pool of the n_best lowest-cost rollouts seen so far.
+# noise and lam default to the values tuned per task (below).
+name: power
+rollouts: 15            # K new rollouts per update
+n_best: 10              # importance-sampling pool size
+noise_mode: active_basis
+decay: 1.0
+tuned:
+  reach_1dof: {noise: 0.1, lam: 1.0e4}
+noise: ${oc.select:algo.tuned.${task.name}_dof${oc.select:task.dof,0}.noise,${oc.select:algo.tuned.${task.name}.noise,0.1}}
+lam: ${oc.select:algo.tuned.${task.name}_dof${oc.select:task.dof,0}.lam,${oc.select:algo.tuned.${task.name}.lam,1.0e4}}

@@ -1,0 +1,333 @@
+"""Pieces shared by the policy-gradient baselines (thesis chapter 5) and PoWER.
+
+Exploration is the one PI2 uses (:mod:`pijax.exploration`): a rollout runs
+``theta_t = theta + eps_t`` with ``eps: [K, N, D, B]``. The policy is read in
+*parameter space*: the "action" of step ``t`` is ``theta_t`` (the forcing
+term is ``f_t = g_t^T theta_t``, eq. 6.11, and the control cost of Table 6.1
+is ``1/2 theta_t^T R theta_t``), a Gaussian with mean ``theta``. The noise a
+step *introduces* is
+
+* ``per_step``: ``eps_t`` at every step;
+* ``constant``: the single draw, at step 0;
+* ``active_basis``: the draw of basis ``b``, at the first step where ``b`` is
+  the most active basis function (it is held, and so decided, from then on).
+
+The per-step log-likelihood gradient (the score, eqs 5.3 and 5.8-5.9) is
+``psi_t = onset_t * eps_t / sigma^2`` (:func:`step_scores`); its sum over time
+is the episode's score. For ``per_step`` and ``constant`` noise this is the
+exact score of the exploration distribution, so REINFORCE, GPOMDP and FD are
+unbiased estimates of ``grad_theta E[J(theta + eps)]`` (checked against the
+analytic gradient in ``tests/test_policy_gradient.py``). For ``active_basis``
+noise ``theta`` also enters the rollout where a basis is *not* the most active
+one and that part of the gradient is not seen by any likelihood-ratio
+estimator: the thesis's trick trades that (small, ``g`` is small there) bias
+for much lower variance. The thesis's eq. 5.9 projects the noise on ``g_t``
+(``B^T (B B^T)^-1 B eps``), which is the score of the *action* ``g_t^T
+theta_t`` only; we keep the parameter-space score because the control cost
+``1/2 theta_t^T R theta_t`` depends on all of ``theta_t``.
+
+Gradient learners (``fd``, ``reinforce``, ``gpomdp``, ``enac``) share
+:class:`PGConfig`, :class:`PGParams`, :class:`PGState` and
+:func:`make_gradient_learner`: each supplies only its estimator
+``(batch, ctx) -> gradient [D, B]`` of the expected cost, and the step
+``theta <- theta + optax_update(gradient)`` goes through optax (plain SGD,
+what the thesis used, is the default; the update descends the cost).
+
+Invalid (NaN / inf) rollouts get zero weight in every estimator: sums run
+over ``valid`` rollouts only and divide by their count.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import optax
+
+from pijax.exploration import NOISE_MODES, most_active_mask, sample_eps
+from pijax.learner import Batch, Learner, Samples
+from pijax.task import EpisodicTask
+
+# optax optimizers selectable by name: ``name -> (learning_rate -> transform)``.
+OPTIMIZERS: dict[str, Callable[[jax.Array], optax.GradientTransformation]] = {
+    "sgd": optax.sgd,
+    "momentum": lambda lr: optax.sgd(lr, momentum=0.9),
+    "adam": optax.adam,
+    "rmsprop": optax.rmsprop,
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class PGConfig:
+    """Static settings of a gradient learner.
+
+    Attributes:
+        n_rollouts: new rollouts ``K`` per update (>= 2).
+        noise_mode: see :mod:`pijax.exploration`.
+        optimizer: key of :data:`OPTIMIZERS` (thesis: plain SGD).
+        per_block: ``fd`` and ``enac`` only: solve their regression per
+            parameter block (DOF), i.e. a block-diagonal Fisher matrix for
+            eNAC, so that ``K > B`` rollouts suffice instead of ``K > D B``.
+            The other learners ignore it (their estimates are per parameter).
+    """
+
+    n_rollouts: int = 15
+    noise_mode: str = "active_basis"
+    optimizer: str = "sgd"
+    per_block: bool = True
+
+    def __post_init__(self):
+        if self.n_rollouts < 2:
+            raise ValueError(
+                f"a policy-gradient update needs at least 2 rollouts, "
+                f"got {self.n_rollouts}"
+            )
+        if self.noise_mode not in NOISE_MODES:
+            raise ValueError(
+                f"unknown noise_mode {self.noise_mode!r}; "
+                f"valid: {', '.join(NOISE_MODES)}"
+            )
+        if self.optimizer not in OPTIMIZERS:
+            raise ValueError(
+                f"unknown optimizer {self.optimizer!r}; "
+                f"valid: {', '.join(sorted(OPTIMIZERS))}"
+            )
+
+
+class PGParams(NamedTuple):
+    """Sweepable numbers of a gradient learner (arrays; ``vmap`` over them).
+
+    Attributes:
+        noise: exploration std ``sigma``: scalar, ``[D]`` or ``[D, B]``.
+        lr: learning rate of the optax optimizer.
+        decay: noise annealing ``sigma_n = sigma decay^n`` (1: none).
+    """
+
+    noise: jax.Array
+    lr: jax.Array
+    decay: jax.Array = jnp.asarray(1.0)
+
+
+def _check_positive(algo: str, name: str, value, allow_zero: bool = False):
+    arr = jnp.asarray(value, float)
+    bad = ~jnp.isfinite(arr) | ((arr < 0) if allow_zero else (arr <= 0))
+    if bool(jnp.any(bad)):
+        rel = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{algo} {name} must be finite and {rel}, got {value}")
+    return arr
+
+
+def pg_params(noise, lr, decay=1.0, algo: str = "policy gradient") -> PGParams:
+    """Build :class:`PGParams`, refusing impossible values before any work."""
+    noise = _check_positive(algo, "noise", noise)
+    lr = _check_positive(algo, "learning rate", lr)
+    decay = _check_positive(algo, "decay", decay)
+    if float(decay) > 1:
+        raise ValueError(f"{algo} decay must be in (0, 1], got {float(decay)}")
+    return PGParams(noise, lr, decay)
+
+
+class PGState(NamedTuple):
+    """State of a gradient learner.
+
+    Attributes:
+        theta: ``[D, B]`` current parameters.
+        key: PRNG key.
+        n_update: updates done (noise annealing).
+        opt_state: the optax optimizer state.
+    """
+
+    theta: jax.Array
+    key: jax.Array
+    n_update: jax.Array
+    opt_state: optax.OptState
+
+
+class PGInfo(NamedTuple):
+    """Diagnostics: ``grad: [D, B]`` the estimate used, ``sigma: []`` noise."""
+
+    grad: jax.Array
+    sigma: jax.Array
+
+
+class EstimatorContext(NamedTuple):
+    """What an estimator may use besides the batch.
+
+    Attributes:
+        theta: ``[D, B]`` current parameters.
+        sigma: ``[D, B]`` exploration std of this batch.
+        onset: ``[N, D, B]`` static mask of the steps that introduce noise.
+        per_block: see :class:`PGConfig`.
+    """
+
+    theta: jax.Array
+    sigma: jax.Array
+    onset: jax.Array
+    per_block: bool
+
+
+# --------------------------------------------------------------------------
+# exploration: where the noise enters, scores, perturbations
+# --------------------------------------------------------------------------
+
+
+def noise_onset(mode: str, activation: jax.Array) -> jax.Array:
+    """``[N, D, B]`` mask of the steps at which each noise draw first acts.
+
+    ``per_step``: every step; ``constant``: step 0; ``active_basis``: the first
+    step where the basis function is the most active one (never, for a basis
+    that is never the most active: its draw has no effect).
+    """
+    n = activation.shape[0]
+    if mode == "per_step":
+        return jnp.ones_like(activation)
+    if mode == "constant":
+        first = (jnp.arange(n) == 0).astype(activation.dtype)
+        return jnp.broadcast_to(first[:, None, None], activation.shape)
+    if mode == "active_basis":
+        mask = most_active_mask(activation)
+        return mask * (jnp.cumsum(mask, axis=0) == 1)
+    raise ValueError(f"unknown noise mode {mode!r}; valid: {', '.join(NOISE_MODES)}")
+
+
+def broadcast_sigma(sigma: jax.Array, shape: tuple[int, int]) -> jax.Array:
+    """A scalar, ``[D]`` or ``[D, B]`` std as ``[D, B]`` (as :func:`sample_eps`)."""
+    sigma = jnp.asarray(sigma)
+    if sigma.ndim == 1:
+        sigma = sigma[:, None]
+    return jnp.broadcast_to(sigma, shape)
+
+
+def step_scores(eps: jax.Array, onset: jax.Array, sigma: jax.Array) -> jax.Array:
+    """Per-step score ``psi_t = d log p / d theta``, ``[K, N, D, B]`` (eqs 5.8-5.9).
+
+    Args:
+        eps: ``[K, N, D, B]`` exploration relative to ``theta``.
+        onset: ``[N, D, B]`` from :func:`noise_onset`.
+        sigma: ``[D, B]`` exploration std (> 0).
+    """
+    return onset * eps / sigma**2
+
+
+def perturbation(eps: jax.Array, onset: jax.Array) -> jax.Array:
+    """Parameter perturbation ``delta theta`` of each rollout, ``[K, D, B]``.
+
+    The draw itself for held noise; the time mean of ``eps`` for ``per_step``.
+    """
+    count = jnp.sum(onset, axis=0)
+    return jnp.sum(onset * eps, axis=1) / jnp.where(count > 0, count, 1.0)
+
+
+def costs_to_go(batch: Batch) -> jax.Array:
+    """``S_t = phi + sum_{j >= t} (q_j + control_j)``, ``[K, N]`` (eq. 5.10 R_i)."""
+    r = batch.q + batch.control
+    to_go = jnp.flip(jnp.cumsum(jnp.flip(r, axis=1), axis=1), axis=1)
+    return batch.phi[:, None] + to_go
+
+
+def valid_weights(batch: Batch) -> tuple[jax.Array, jax.Array]:
+    """``(w [K], n)``: 1 for valid rollouts, 0 otherwise, and ``max(#valid, 1)``."""
+    w = batch.valid.astype(batch.q.dtype)
+    return w, jnp.maximum(jnp.sum(w), 1.0)
+
+
+def returns(batch: Batch) -> jax.Array:
+    """Total costs ``R(tau)`` with invalid rollouts set to 0 (they have weight 0)."""
+    return jnp.where(batch.valid, batch.cost, 0.0)
+
+
+def _bcast(w: jax.Array, like: jax.Array) -> jax.Array:
+    return w.reshape(w.shape + (1,) * (like.ndim - w.ndim))
+
+
+def optimal_baseline(score: jax.Array, value: jax.Array, w: jax.Array) -> jax.Array:
+    """Per-component variance-minimising baseline (eqs 5.4 and 5.13).
+
+    ``b = <score^2 value> / <score^2>`` over rollouts (axis 0), with ``value``
+    broadcast against ``score``. (The thesis typesets eq. 5.4 as
+    ``<(R score)^2> / <score>`` and eq. 5.13 with ``<score>`` in the
+    denominator; the derivation above them, and Peters & Schaal 2008, give
+    ``<score^2>``.) Components with no score get baseline 0.
+    """
+    s2 = _bcast(w, score) * score**2
+    num = jnp.sum(s2 * _bcast(value, score), axis=0)
+    den = jnp.sum(s2, axis=0)
+    return jnp.where(den > 0, num / jnp.where(den > 0, den, 1.0), 0.0)
+
+
+def weighted_lstsq(X: jax.Array, y: jax.Array, w: jax.Array) -> jax.Array:
+    """Minimum-norm solution of ``min_beta sum_k w_k (X_k beta - y_k)^2``.
+
+    ``X: [K, P]``, ``y: [K]``, ``w: [K]`` (0 for rows to ignore); returns ``[P]``.
+    Uses the pseudo-inverse of ``X^T W X`` so that rank deficiency (too few
+    valid rows) gives a finite answer rather than NaN.
+    """
+    Xw = X * w[:, None]
+    # normalise columns so the pseudo-inverse cut-off is scale free
+    scale = jnp.sqrt(jnp.sum(Xw * X, axis=0))
+    scale = jnp.where(scale > 0, scale, 1.0)
+    Xs = X / scale
+    A = (Xs * w[:, None]).T @ Xs
+    beta = jnp.linalg.pinv(A, hermitian=True) @ ((Xs * w[:, None]).T @ y)
+    return beta / scale
+
+
+# --------------------------------------------------------------------------
+# the learner
+# --------------------------------------------------------------------------
+
+Estimator = Callable[[Batch, EstimatorContext], jax.Array]
+
+
+def make_gradient_learner(
+    name: str, estimator: Estimator, config: PGConfig, task: EpisodicTask
+) -> Learner:
+    """A :class:`Learner` that descends ``estimator``'s gradient through optax.
+
+    Args:
+        name: registry name.
+        estimator: ``(batch, ctx) -> [D, B]`` estimate of the gradient of the
+            expected cost (eNAC: the natural gradient).
+        config: static settings.
+        task: the task (shapes and activations are taken from it).
+    """
+    activation = jnp.asarray(task.activation)
+    shape = task.spec.theta_shape
+    onset = noise_onset(config.noise_mode, activation)
+    make_opt = OPTIMIZERS[config.optimizer]
+    K = config.n_rollouts
+
+    def sigma(state, params):
+        return params.noise * params.decay ** state.n_update.astype(activation.dtype)
+
+    def init(key, theta0, params: PGParams) -> PGState:
+        theta0 = jnp.asarray(theta0, activation.dtype)
+        opt_state = make_opt(params.lr).init(theta0)
+        return PGState(theta0, key, jnp.zeros((), jnp.int32), opt_state)
+
+    def ask(state: PGState, params: PGParams):
+        key, sub = jax.random.split(state.key)
+        eps = sample_eps(sub, config.noise_mode, sigma(state, params), activation, K)
+        samples = Samples(theta_t=state.theta + eps, eps=eps)
+        return state._replace(key=key), samples
+
+    def tell(state: PGState, params: PGParams, batch: Batch):
+        sig = broadcast_sigma(sigma(state, params), shape).astype(activation.dtype)
+        ctx = EstimatorContext(state.theta, sig, onset, config.per_block)
+        grad = estimator(batch, ctx)
+        grad = jnp.where(jnp.isfinite(grad), grad, 0.0)
+        updates, opt_state = make_opt(params.lr).update(
+            grad, state.opt_state, state.theta
+        )
+        new = PGState(
+            theta=optax.apply_updates(state.theta, updates),
+            key=state.key,
+            n_update=state.n_update + 1,
+            opt_state=opt_state,
+        )
+        return new, PGInfo(grad=grad, sigma=jnp.mean(sig))
+
+    return Learner(name=name, n_new_rollouts=K, init=init, ask=ask, tell=tell)

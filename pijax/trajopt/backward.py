@@ -1,0 +1,161 @@
+"""The one SDDP backward pass; iLQR, iLQG and DDP are its special cases.
+
+Thesis eq. 2.89 (with 2.92 the deterministic DDP part, 8.6-8.7 the iLQG part):
+
+    Q_x  = l_x  + A^T V_x + S~            (+ noise, first order)
+    Q_u  = l_u  + B^T V_x + U~
+    Q_xx = l_xx + A^T V_xx A + F + F~ + M  (F: 2nd-order dynamics, M: 2nd-order noise)
+    Q_ux = l_ux + B^T V_xx A + L + L~ + N
+    Q_uu = l_uu + B^T V_xx B + Z + Z~ + G
+
+Which groups are present is set by :class:`~pijax.trajopt.derivatives.Expansion`
+(thesis Table 2.1): ``dynamics_order=2`` adds F, L, Z (eqs 2.44-2.46);
+``noise_order>=1`` adds the tilde terms (eqs 2.54-2.59); ``noise_order=2`` adds
+M, N, G (eqs 2.70-2.80). Additive noise has zero noise derivatives, so every
+noise term except the constant gamma vanishes and the gains are the
+deterministic ones (thesis 2.3). Noise columns ``c_i = sqrt(dt) F_i`` have unit
+covariance (the thesis's sigma^2 is folded into ``F``).
+
+Regularisation: the state-space term of Tassa, Erez & Todorov (2012)
+``Q_uu + mu B^T B``, ``Q_ux + mu B^T A``, optionally followed by the thesis's
+eigenvalue fix of H (8.2: clamp negative eigenvalues, add lambda). Box controls
+are handled by the projected-Newton box-QP with zero feedback on clamped
+directions (Tassa, Mansard & Todorov 2014).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from pijax.trajopt.boxqp import box_qp
+from pijax.trajopt.derivatives import Expansion, Linearization
+
+
+class BackwardResult(NamedTuple):
+    """Attributes:
+    k: feedforward ``[T, m]`` (thesis ``l_k = -H^-1 g``).
+    K: feedback gains ``[T, m, n]`` (thesis ``L_k = -H^-1 G``).
+    dV: expected-improvement coefficients ``[2]``: the cost changes by
+        ``alpha dV[0] + alpha^2 dV[1]`` for step size ``alpha``.
+    Vx: value gradients ``[T+1, n]``.
+    Vxx: value Hessians ``[T+1, n, n]`` (thesis ``S_k``).
+    free: unclamped control dims ``[T, m]``.
+    ok: every regularised ``Q_uu`` was positive definite.
+    """
+
+    k: jax.Array
+    K: jax.Array
+    dV: jax.Array
+    Vx: jax.Array
+    Vxx: jax.Array
+    free: jax.Array
+    ok: jax.Array
+
+
+def q_terms(lin_t: Linearization, Vx, Vxx, expansion: Expansion):
+    """Eq. 2.89 at one step: ``(Qx, Qu, Qxx, Qux, Quu)`` from ``V_{k+1}``."""
+    A, B = lin_t.fx, lin_t.fu
+    Qx = lin_t.lx + A.T @ Vx
+    Qu = lin_t.lu + B.T @ Vx
+    Qxx = lin_t.lxx + A.T @ Vxx @ A
+    Qux = lin_t.lux + B.T @ Vxx @ A
+    Quu = lin_t.luu + B.T @ Vxx @ B
+    if expansion.dynamics_order >= 2:
+        # F, L, Z of eqs 2.44-2.46: sum_j V_x,j times the Hessian of step j.
+        Qxx = Qxx + jnp.einsum("i,iab->ab", Vx, lin_t.fxx)
+        Qux = Qux + jnp.einsum("i,iab->ba", Vx, lin_t.fxu)
+        Quu = Quu + jnp.einsum("i,iab->ab", Vx, lin_t.fuu)
+    if expansion.noise_order >= 1 and lin_t.c is not None:
+        c, cx, cu = lin_t.c, lin_t.cx, lin_t.cu
+        Sc = Vxx @ c  # [n, p]
+        Qx = Qx + jnp.einsum("ipa,ip->a", cx, Sc)  # S~, eq. 2.58
+        Qu = Qu + jnp.einsum("ipa,ip->a", cu, Sc)  # U~, eq. 2.57; g of eq. 8.6
+        Qxx = Qxx + jnp.einsum("ipa,ij,jpb->ab", cx, Vxx, cx)  # F~, eq. 2.54
+        Qux = Qux + jnp.einsum("ipa,ij,jpb->ab", cu, Vxx, cx)  # L~, eq. 2.55
+        Quu = Quu + jnp.einsum("ipa,ij,jpb->ab", cu, Vxx, cu)  # Z~, eq. 2.56; H, 8.6
+        if expansion.noise_order >= 2:
+            # M, N, G of eqs 2.70-2.80: (V_xx c) contracted with d^2 c.
+            Qxx = Qxx + jnp.einsum("ip,ipab->ab", Sc, lin_t.cxx)
+            Qux = Qux + jnp.einsum("ip,ipab->ba", Sc, lin_t.cxu)
+            Quu = Quu + jnp.einsum("ip,ipab->ab", Sc, lin_t.cuu)
+    return Qx, Qu, Qxx, Qux, Quu
+
+
+def eigen_fix(H, lam):
+    """Thesis 8.2: negative eigenvalues of H set to 0, then ``lambda`` added."""
+    d, V = jnp.linalg.eigh(0.5 * (H + H.T))
+    return (V * (jnp.maximum(d, 0.0) + lam)) @ V.T
+
+
+def backward_pass(
+    lin: Linearization,
+    U,
+    mu,
+    lam,
+    lower,
+    upper,
+    k_warm,
+    expansion: Expansion,
+    eig_fix: bool = False,
+    use_boxqp: bool = False,
+    boxqp_iterations: int = 25,
+) -> BackwardResult:
+    """Reverse scan over ``T`` steps from ``V_T = h`` (thesis Table 8.1).
+
+    Args:
+        lin: expansion of the nominal trajectory.
+        U: nominal controls ``[T, m]`` (for the box-QP bounds).
+        mu: state-space regulariser ``[]``.
+        lam: eigenvalue-fix shift ``[]`` (used when ``eig_fix``).
+        lower, upper: control bounds ``[m]``.
+        k_warm: box-QP warm start ``[T, m]``.
+        expansion: which terms of eq. 2.89 are on.
+        eig_fix: apply the thesis's eigenvalue fix to ``Q_uu``.
+        use_boxqp: solve the box-QP for ``k`` (bounded problems).
+    """
+    per_step = lin._replace(hx=None, hxx=None)
+
+    def body(carry, inp):
+        Vx, Vxx, dV, ok = carry
+        lin_t, u, kw = inp
+        Qx, Qu, Qxx, Qux, Quu = q_terms(lin_t, Vx, Vxx, expansion)
+        A, B = lin_t.fx, lin_t.fu
+        # Tassa 2012 eq. 10: regularise through the next state's value.
+        Quu_r = Quu + mu * B.T @ B
+        Qux_r = Qux + mu * B.T @ A
+        if eig_fix:
+            Quu_r = eigen_fix(Quu_r, lam)
+        Quu_r = 0.5 * (Quu_r + Quu_r.T)
+        chol = jnp.linalg.cholesky(Quu_r)
+        ok_t = jnp.all(jnp.isfinite(chol))
+        if use_boxqp:
+            qp = box_qp(
+                Quu_r, Qu, lower - u, upper - u, kw, n_iterations=boxqp_iterations
+            )
+            k, free = qp.x, qp.free
+            # Clamped directions get zero feedback (Tassa 2014 sec. III-B).
+            K = -jnp.linalg.solve(qp.H_free, jnp.where(free[:, None], Qux_r, 0.0))
+            K = jnp.where(free[:, None], K, 0.0)
+        else:
+            free = jnp.ones_like(Qu, dtype=bool)
+            k = -jax.scipy.linalg.cho_solve((chol, True), Qu)  # thesis 2.91
+            K = -jax.scipy.linalg.cho_solve((chol, True), Qux_r)
+        # Value update (Tassa 2012 eq. 11; thesis eq. 8.7 for the optimal k, K).
+        Vx_new = Qx + K.T @ Quu @ k + K.T @ Qu + Qux.T @ k
+        Vxx_new = Qxx + K.T @ Quu @ K + K.T @ Qux + Qux.T @ K
+        Vxx_new = 0.5 * (Vxx_new + Vxx_new.T)
+        dV_new = dV + jnp.stack([k @ Qu, 0.5 * k @ Quu @ k])
+        out = (k, K, Vx, Vxx, free)
+        return (Vx_new, Vxx_new, dV_new, ok & ok_t), out
+
+    init = (lin.hx, lin.hxx, jnp.zeros(2, lin.hx.dtype), jnp.array(True))
+    (Vx0, Vxx0, dV, ok), (k, K, Vx, Vxx, free) = jax.lax.scan(
+        body, init, (per_step, U, k_warm), reverse=True
+    )
+    Vx = jnp.concatenate([Vx0[None], Vx], axis=0)
+    Vxx = jnp.concatenate([Vxx0[None], Vxx], axis=0)
+    ok = ok & jnp.all(jnp.isfinite(k)) & jnp.all(jnp.isfinite(K))
+    return BackwardResult(k, K, dV, Vx, Vxx, free, ok)

@@ -1,0 +1,228 @@
+"""Local expansions of dynamics, noise and cost along a trajectory (thesis 8.2).
+
+The dynamics derivatives come from a pluggable provider chosen by name:
+
+* ``"autodiff"``: ``jax.jacfwd`` / ``jax.hessian`` of the discrete step,
+  ``vmap``-ed over time (pure-JAX dynamics; also works on an MJX step).
+* ``"mjx_autodiff"``: the same derivatives through an MJX step, batched over
+  time with ``lax.map(..., batch_size)`` (``vmap`` of ``jacfwd(mjx.step)`` over a
+  long horizon compiles slowly and has hung here; this is the GPU path).
+* ``"native_fd"``: ``mujoco.mjd_transitionFD`` on the host through
+  ``jax.pure_callback`` (first order only; the CPU path).
+
+Noise and cost derivatives are always autodiff (they are user JAX functions).
+All three providers give the same ``A, B`` to finite-difference accuracy.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from pijax.trajopt.problem import Problem, noise_columns, running_cost, step
+
+PROVIDERS = ("autodiff", "mjx_autodiff", "native_fd")
+
+
+@dataclasses.dataclass(frozen=True)
+class Expansion:
+    """Which terms of the SDDP backward pass are switched on (thesis Table 2.1).
+
+    Attributes:
+        dynamics_order: 1 (iLQR / iLQG) or 2 (DDP / SDDP, eqs 2.44-2.46).
+        noise_order: 0 (no noise terms), 1 (first derivatives of the noise
+            columns, eqs 2.54-2.59 / 8.6-8.7) or 2 (also their second
+            derivatives, the M, N, G terms of eqs 2.70-2.80).
+    """
+
+    dynamics_order: int = 1
+    noise_order: int = 0
+
+
+class Linearization(NamedTuple):
+    """Expansion of one trajectory; leading axis ``T`` (terminal terms excepted).
+
+    Attributes:
+        fx: ``A_k = d x_{k+1} / d x``: ``[T, n, n]``.
+        fu: ``B_k``: ``[T, n, m]``.
+        fxx, fxu, fuu: second derivatives of the step ``[T, n, n, n]``,
+            ``[T, n, n, m]``, ``[T, n, m, m]`` (None unless order 2).
+        c: noise columns ``c_i = sqrt(dt) F_i``: ``[T, n, p]`` (None without noise).
+        cx, cu: ``d c / d x`` ``[T, n, p, n]``, ``C_i = d c / d u`` ``[T, n, p, m]``.
+        cxx, cxu, cuu: second derivatives of ``c`` (None unless noise order 2).
+        lx, lu, lxx, lux, luu: derivatives of ``dt * l`` (eqs 8.2-8.4).
+        hx, hxx: terminal gradient ``[n]`` and Hessian ``[n, n]``.
+    """
+
+    fx: jax.Array
+    fu: jax.Array
+    fxx: jax.Array | None
+    fxu: jax.Array | None
+    fuu: jax.Array | None
+    c: jax.Array | None
+    cx: jax.Array | None
+    cu: jax.Array | None
+    cxx: jax.Array | None
+    cxu: jax.Array | None
+    cuu: jax.Array | None
+    lx: jax.Array
+    lu: jax.Array
+    lxx: jax.Array
+    lux: jax.Array
+    luu: jax.Array
+    hx: jax.Array
+    hxx: jax.Array
+
+
+def _step_derivs(problem: Problem, params, order: int):
+    """Per-step derivative function ``(x, u, t) -> tuple`` by autodiff."""
+
+    def f(x, u, t):
+        return step(problem, x, u, t, params)
+
+    def derivs(x, u, t):
+        fx, fu = jax.jacfwd(f, argnums=(0, 1))(x, u, t)
+        if order < 2:
+            return fx, fu
+        (fxx, fxu), (_, fuu) = jax.hessian(f, argnums=(0, 1))(x, u, t)
+        return fx, fu, fxx, fxu, fuu
+
+    return derivs
+
+
+def _autodiff(problem, X, U, ts, params, order, batch_size):
+    return jax.vmap(_step_derivs(problem, params, order))(X, U, ts)
+
+
+def _mjx_autodiff(problem, X, U, ts, params, order, batch_size):
+    d = _step_derivs(problem, params, order)
+    return jax.lax.map(lambda a: d(*a), (X, U, ts), batch_size=batch_size)
+
+
+def _native_fd_host(model, eps):
+    import mujoco
+
+    def host(X, U):
+        X = np.asarray(X, np.float64)
+        U = np.asarray(U, np.float64)
+        lead, n, m = X.shape[:-1], X.shape[-1], U.shape[-1]
+        Xf, Uf = X.reshape(-1, n), U.reshape(-1, m)
+        A = np.zeros((Xf.shape[0], n, n))
+        B = np.zeros((Xf.shape[0], n, m))
+        data = mujoco.MjData(model)
+        nq, nv = model.nq, model.nv
+        for i in range(Xf.shape[0]):
+            data.qpos[:] = Xf[i, :nq]
+            data.qvel[:] = Xf[i, nq : nq + nv]
+            if model.na:
+                data.act[:] = Xf[i, nq + nv :]
+            data.ctrl[:] = Uf[i]
+            mujoco.mjd_transitionFD(model, data, eps, True, A[i], B[i], None, None)
+        return A.reshape(lead + (n, n)), B.reshape(lead + (n, m))
+
+    return host
+
+
+def _native_fd(problem, X, U, ts, params, order, batch_size):
+    if order > 1:
+        raise ValueError("native_fd gives first-order dynamics derivatives only")
+    native = problem.native
+    n, m = problem.n_state, problem.n_control
+    T = X.shape[0]
+    dtype = X.dtype
+    out = (
+        jax.ShapeDtypeStruct((T, n, n), dtype),
+        jax.ShapeDtypeStruct((T, n, m), dtype),
+    )
+    host = _native_fd_host(native.model, 1e-6)
+
+    def cb(X, U):
+        A, B = host(X, U)
+        return A.astype(dtype), B.astype(dtype)
+
+    return jax.pure_callback(cb, out, X, U, vmap_method="expand_dims")
+
+
+_PROVIDER_FNS = {
+    "autodiff": _autodiff,
+    "mjx_autodiff": _mjx_autodiff,
+    "native_fd": _native_fd,
+}
+
+
+def check_provider(problem: Problem, provider: str, expansion: Expansion) -> None:
+    """Raise ``ValueError`` if ``provider`` cannot serve ``problem`` / ``expansion``."""
+    if provider not in _PROVIDER_FNS:
+        raise ValueError(
+            f"unknown derivatives provider {provider!r}; valid: {', '.join(PROVIDERS)}"
+        )
+    if provider == "native_fd":
+        if problem.native is None:
+            raise ValueError(
+                "derivatives='native_fd' needs a problem with a native model"
+            )
+        if expansion.dynamics_order > 1:
+            raise ValueError(
+                "native_fd gives first-order dynamics only; second-order variants "
+                "(ddp, sddp) need derivatives='autodiff' or 'mjx_autodiff'"
+            )
+    if expansion.noise_order > 0 and problem.noise is None:
+        return  # noise terms vanish; allowed (the variant reduces to its parent)
+
+
+def linearize(
+    problem: Problem,
+    X,
+    U,
+    params,
+    expansion: Expansion,
+    provider: str = "autodiff",
+    batch_size: int = 50,
+) -> Linearization:
+    """Expand dynamics, noise and cost along ``(X: [T+1, n], U: [T, m])``."""
+    T = U.shape[0]
+    ts = jnp.arange(T)
+    xs = X[:-1]
+    dyn = _PROVIDER_FNS[provider](
+        problem, xs, U, ts, params, expansion.dynamics_order, batch_size
+    )
+    if expansion.dynamics_order < 2:
+        dyn = tuple(dyn) + (None, None, None)
+    fx, fu, fxx, fxu, fuu = dyn
+
+    noise = (None,) * 6
+    if expansion.noise_order > 0 and problem.noise is not None:
+
+        def c(x, u, t):
+            return noise_columns(problem, x, u, t, params)
+
+        def nd(x, u, t):
+            cx, cu = jax.jacfwd(c, argnums=(0, 1))(x, u, t)
+            out = (c(x, u, t), cx, cu)
+            if expansion.noise_order < 2:
+                return out + (None, None, None)
+            (cxx, cxu), (_, cuu) = jax.hessian(c, argnums=(0, 1))(x, u, t)
+            return out + (cxx, cxu, cuu)
+
+        noise = jax.vmap(nd)(xs, U, ts)
+
+    def ld(x, u, t):
+        def cost(x, u):
+            return running_cost(problem, x, u, t, params)
+
+        lx, lu = jax.grad(cost, argnums=(0, 1))(x, u)
+        (lxx, _), (lux, luu) = jax.hessian(cost, argnums=(0, 1))(x, u)
+        return lx, lu, lxx, lux, luu
+
+    lx, lu, lxx, lux, luu = jax.vmap(ld)(xs, U, ts)
+
+    def h(x):
+        return problem.terminal_cost(x, params)
+
+    hx = jax.grad(h)(X[-1])
+    hxx = jax.hessian(h)(X[-1])
+    return Linearization(fx, fu, fxx, fxu, fuu, *noise, lx, lu, lxx, lux, luu, hx, hxx)

@@ -1,0 +1,286 @@
+"""PI2: weights (eqs 6.22, 6.27), the update against a NumPy reference, learning,
+NaN handling, elite reuse, no recompilation, determinism."""
+
+import functools
+import pathlib
+import sys
+
+import chex
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from envs import kinematic
+from pijax import learner as learner_lib
+from pijax import pi2
+from pijax.exploration import most_active_mask, sample_eps
+from pijax.task import RolloutResult, noiseless_cost
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "benchmarks"))
+import numpy_pi2  # noqa: E402
+
+costs = arrays(np.float64, st.integers(2, 12), elements=st.floats(-1e6, 1e6))
+
+
+@settings(max_examples=60, deadline=None)
+@given(S=costs, shift=st.floats(-1e6, 1e6), scale=st.floats(1e-3, 1e3))
+def test_weights_are_a_distribution_invariant_to_shift_and_scale(S, shift, scale):
+    P = np.asarray(pi2.pi2_weights(jnp.asarray(S), 10.0))
+    assert np.all(P >= 0)
+    np.testing.assert_allclose(P.sum(), 1.0, rtol=1e-12)
+    # invariance holds where the affine map keeps the costs distinguishable in
+    # float64 (a spread far above the rounding of the shifted values)
+    spread = np.ptp(S)
+    assume(
+        spread == 0 or spread * scale > 1e-6 * (np.abs(S * scale).max() + abs(shift))
+    )
+    P2 = np.asarray(pi2.pi2_weights(jnp.asarray(S * scale + shift), 10.0))
+    np.testing.assert_allclose(P2, P, atol=1e-6)
+    # the cheapest rollout gets the largest weight
+    assert P[np.argmin(S)] == P.max()
+
+
+def test_equal_costs_give_uniform_weights():
+    P = pi2.pi2_weights(jnp.full((7, 3), 42.0), 10.0)
+    np.testing.assert_allclose(P, 1.0 / 7.0)
+
+
+def test_nonfinite_costs_get_zero_weight():
+    S = jnp.array([1.0, jnp.nan, 3.0, jnp.inf, 2.0])
+    P = np.asarray(pi2.pi2_weights(S, 10.0))
+    assert P[1] == 0 and P[3] == 0
+    np.testing.assert_allclose(P.sum(), 1.0)
+    # the finite ones follow eq. 6.27 among themselves
+    np.testing.assert_allclose(
+        P[[0, 2, 4]], np.asarray(pi2.pi2_weights(S[jnp.array([0, 2, 4])], 10.0))
+    )
+    assert np.all(np.asarray(pi2.pi2_weights(jnp.full(4, jnp.nan), 10.0)) == 0)
+
+
+def test_projection_M_is_idempotent_and_keeps_the_active_component():
+    g = jax.random.normal(jax.random.PRNGKey(0), (5, 10))
+    eps = jax.random.normal(jax.random.PRNGKey(1), (5, 10))
+    m = pi2.projected_noise(g, eps)
+    np.testing.assert_allclose(pi2.projected_noise(g, m), m, rtol=1e-10, atol=1e-12)
+    # M eps is parallel to g, with g^T M eps = g^T eps
+    np.testing.assert_allclose(jnp.sum(g * m, -1), jnp.sum(g * eps, -1), rtol=1e-10)
+
+
+def test_time_average_of_a_constant_update_is_that_constant():
+    act = jax.random.uniform(jax.random.PRNGKey(2), (20, 3, 4)) + 0.1
+    d = jax.random.normal(jax.random.PRNGKey(3), (3, 4))
+    np.testing.assert_allclose(
+        pi2.time_average(jnp.broadcast_to(d, (20, 3, 4)), act), d
+    )
+
+
+def test_active_basis_noise_is_held_while_a_basis_is_most_active():
+    task = kinematic.reach_1dof()
+    eps = sample_eps(jax.random.PRNGKey(4), "active_basis", 1.0, task.activation, 6)
+    mask = most_active_mask(task.activation)  # [N, D, B]
+    # exactly one active basis per step, and the value is constant over its window
+    assert np.all(np.asarray((eps != 0).sum(-1)) == 1)
+    for b in range(task.spec.n_basis):
+        window = np.asarray(mask[:, 0, b]) > 0
+        if window.any():
+            vals = np.asarray(eps[:, window, 0, b])
+            np.testing.assert_allclose(vals, vals[:, :1].repeat(vals.shape[1], 1))
+
+
+def _jax_update_with_eps(task, theta, eps):
+    """One PI2 update with given exploration (bypasses sampling)."""
+    samples = learner_lib.Samples(theta + eps, eps)
+    batch = learner_lib.make_batch(task, samples)
+    return pi2.pi2_delta(batch, theta, task.control_weight, task.activation, 10.0)
+
+
+def test_update_matches_plain_numpy_reference():
+    task = kinematic.viapoint_ndof(dof=4)
+    s, d = task.settings, task.dmp
+    theta = task.initial_theta(jax.random.PRNGKey(5))
+    eps = sample_eps(jax.random.PRNGKey(6), "active_basis", 0.3, task.activation, 8)
+    ours = np.asarray(_jax_update_with_eps(task, theta, eps))
+    from pijax.dmp import kernel_centres
+
+    c, h = kernel_centres(d)
+    th_np, eps_np = np.asarray(theta), np.asarray(eps)
+    y, f, basis, psi = numpy_pi2.dmp_rollouts(
+        th_np + eps_np,
+        np.asarray(task.y0),
+        np.asarray(task.goal),
+        dt=s.dt,
+        tau=d.tau,
+        alpha_z=s.alpha_z,
+        beta_z=s.beta_z,
+        alpha_x=s.alpha_x,
+        centres=c,
+        widths=h,
+        modified=d.modified,
+    )
+    q, phi, w = numpy_pi2.viapoint_ndof_costs(y, f, via_idx=30)
+    ref = numpy_pi2.pi2_update(th_np, eps_np, q, phi, basis, psi, w)
+    np.testing.assert_allclose(ours, ref, rtol=1e-9, atol=1e-12)
+    assert np.abs(ref).max() > 1e-3  # a real update, not zero
+
+
+def test_large_h_picks_the_best_rollout_per_time_step():
+    task = kinematic.reach_1dof()
+    theta = task.initial_theta(jax.random.PRNGKey(7))
+    eps = sample_eps(jax.random.PRNGKey(8), "per_step", 0.5, task.activation, 5)
+    batch = learner_lib.make_batch(task, learner_lib.Samples(theta + eps, eps))
+    S = pi2.path_costs(batch, theta, task.control_weight)  # [K, N, 1]
+    P = pi2.pi2_weights(S, 1e9, batch.valid)
+    best = np.asarray(jnp.argmin(S, axis=0))
+    np.testing.assert_allclose(np.asarray(P).argmax(0), best)
+    np.testing.assert_allclose(np.asarray(P).max(0), 1.0)
+
+
+REACH = kinematic.reach_1dof()
+
+
+@functools.cache
+def _compiled(task, config, n_updates):
+    L = pi2.make_pi2(config, task)
+    return L, jax.jit(learner_lib.make_run(L, task, n_updates))
+
+
+DEFAULT = pi2.PI2Config()
+
+
+def _run(task, n_updates, config=DEFAULT, noise=0.1, seed=0):
+    L, run = _compiled(task, config, n_updates)
+    params = pi2.pi2_params(noise)
+    key = jax.random.PRNGKey(seed)
+    theta0 = task.initial_theta(key)
+    state = L.init(key, theta0, params)
+    state, info = run(state, params)
+    return theta0, state, info
+
+
+def test_pi2_lowers_the_cost_of_reach_1dof():
+    task = REACH
+    theta0, state, info = _run(task, 40)
+    c0 = float(noiseless_cost(task, theta0))
+    assert float(info.eval_cost[-1]) < 0.1 * c0
+    assert int(info.nan_rollouts.sum()) == 0
+
+
+class _NaNTask:
+    """reach_1dof whose physics 'diverges' (NaN cost) when theta_0 is large."""
+
+    def __init__(self, threshold):
+        self.base = kinematic.reach_1dof()
+        self.threshold = threshold
+        for k in ("name", "spec", "control_weight", "activation", "plot_kind"):
+            setattr(self, k, getattr(self.base, k))
+
+    def initial_theta(self, key):
+        return self.base.initial_theta(key)
+
+    def rollout(self, theta_t):
+        r = self.base.rollout(theta_t)
+        bad = jnp.max(theta_t[:, 0, 0]) > self.threshold
+        return RolloutResult(jnp.where(bad, jnp.nan, r.q), r.phi, r.basis)
+
+
+def test_nan_rollouts_are_counted_and_never_reach_theta():
+    task = _NaNTask(threshold=0.0)  # about half the rollouts diverge
+    theta0, state, info = _run(task, 5, noise=0.3)
+    n_nan = int(info.nan_rollouts.sum())
+    assert 0 < n_nan < 5 * 15
+    assert bool(jnp.all(jnp.isfinite(state.theta)))
+    assert bool(jnp.all(jnp.isfinite(info.mean_cost)))
+
+
+def test_all_rollouts_invalid_gives_zero_update():
+    task = _NaNTask(threshold=-1e9)
+    theta0, state, info = _run(task, 3)
+    np.testing.assert_array_equal(state.theta, theta0)
+    assert int(info.nan_rollouts.sum()) == 3 * 15
+
+
+def test_elite_reuse_keeps_the_best_rollouts():
+    task = kinematic.reach_1dof()
+    config = pi2.PI2Config(n_rollouts=6, n_reuse=3)
+    L = pi2.make_pi2(config, task)
+    params = pi2.pi2_params(0.2)
+    state = L.init(
+        jax.random.PRNGKey(9), task.initial_theta(jax.random.PRNGKey(9)), params
+    )
+    state, samples = L.ask(state, params)
+    assert samples.theta_t.shape[0] == 9  # 6 new + 3 reused
+    batch = learner_lib.make_batch(task, samples)
+    new_state, _ = L.tell(state, params, batch)
+    kept = np.sort(np.asarray(batch.cost))[:3]
+    recomputed = learner_lib.make_batch(
+        task,
+        learner_lib.Samples(
+            new_state.elite_theta, new_state.elite_theta - new_state.theta
+        ),
+    ).cost
+    np.testing.assert_allclose(np.sort(np.asarray(recomputed)), kept, rtol=1e-12)
+    # and learning with reuse works
+    _, _, info = _run(task, 30, config, noise=0.1)
+    assert float(info.eval_cost[-1]) < float(info.eval_cost[0])
+
+
+def test_noise_annealing_follows_gamma_power_n():
+    task = kinematic.reach_1dof()
+    L = pi2.make_pi2(pi2.PI2Config(), task)
+    params = pi2.pi2_params(0.5, decay=0.9)
+    state = L.init(
+        jax.random.PRNGKey(0), task.initial_theta(jax.random.PRNGKey(0)), params
+    )
+    _, info = jax.jit(learner_lib.make_run(L, task, 4))(state, params)
+    np.testing.assert_allclose(info.extra.sigma, 0.5 * 0.9 ** np.arange(4))
+
+
+def test_no_recompilation_across_updates_and_new_params():
+    task = kinematic.reach_1dof()
+    L = pi2.make_pi2(pi2.PI2Config(n_rollouts=4), task)
+
+    @jax.jit
+    @chex.assert_max_traces(n=1)
+    def step(state, params):
+        return learner_lib.update(L, task, state, params)
+
+    params = pi2.pi2_params(0.1)
+    state = L.init(
+        jax.random.PRNGKey(0), task.initial_theta(jax.random.PRNGKey(0)), params
+    )
+    for noise in (0.1, 0.2, 0.05):
+        for _ in range(3):
+            state, _ = step(state, pi2.pi2_params(noise))
+    chex.clear_trace_counter()
+
+
+def test_same_seed_same_numbers_and_other_seed_differs():
+    task = REACH
+    _, s1, i1 = _run(task, 5, seed=3)
+    _, s2, i2 = _run(task, 5, seed=3)
+    _, s3, _ = _run(task, 5, seed=4)
+    np.testing.assert_array_equal(s1.theta, s2.theta)
+    np.testing.assert_array_equal(i1.eval_cost, i2.eval_cost)
+    assert not np.allclose(s1.theta, s3.theta)
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"n_rollouts": 1}, "at least 2"),
+        ({"noise_mode": "x"}, "active_basis"),
+        ({"n_reuse": -1}, ">= 0"),
+    ],
+)
+def test_impossible_settings_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        pi2.PI2Config(**kwargs)
+
+
+def test_negative_noise_is_refused():
+    with pytest.raises(ValueError, match="noise"):
+        pi2.pi2_params(-0.1)

@@ -1,0 +1,160 @@
+"""The Hydra runner: happy path through the CLI, bad input, determinism, resume."""
+
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+CONFIGS = str(ROOT / "configs")
+
+
+def _cli(*args, cwd):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run(
+        [sys.executable, "-m", "experiments.run", *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def _compose(overrides):
+    with initialize_config_dir(version_base=None, config_dir=CONFIGS):
+        cfg = compose("config", overrides=overrides)
+    return OmegaConf.to_container(cfg, resolve=True)
+
+
+SMALL = [
+    "task=reach_1dof",
+    "runs=2",
+    "updates=6",
+    "checkpoint_every=2",
+    "progress=false",
+]
+
+
+def test_cli_happy_path_writes_metrics_and_plots(tmp_path):
+    out = tmp_path / "run"
+    r = _cli(*SMALL, f"hydra.run.dir={out}", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    for key in (
+        "task",
+        "algo",
+        "seed",
+        "runs",
+        "rollouts_per_update",
+        "learning_curve",
+        "learning_curve_std",
+        "final_cost_mean",
+        "final_cost_std",
+        "nan_rollouts",
+        "wall_time_s",
+        "config",
+    ):
+        assert key in m
+    assert m["task"] == "reach_1dof" and m["algo"] == "pi2" and m["runs"] == 2
+    assert len(m["learning_curve"]) == 7 and m["rollouts"][-1] == 6 * 15
+    assert m["learning_curve"][-1] < m["learning_curve"][0]
+    assert m["config"]["algo"]["noise"] == 0.1
+    for png in ("learning_curve.png", "trajectory.png"):
+        assert (out / png).stat().st_size > 1000
+    assert not list(out.glob(".*.tmp"))  # atomic writes leave no temp files
+
+
+@pytest.mark.parametrize(
+    "override,valid",
+    [("task=nosuchtask", "viapoint_ndof"), ("algo=nosuchalgo", "pi2")],
+)
+def test_unknown_names_list_valid_choices_without_traceback(tmp_path, override, valid):
+    r = _cli(override, f"hydra.run.dir={tmp_path / 'x'}", cwd=tmp_path)
+    assert r.returncode != 0
+    text = r.stdout + r.stderr
+    assert valid in text and "Traceback" not in text
+
+
+@pytest.mark.parametrize(
+    "override,match",
+    [
+        ("algo.noise=-0.5", "noise"),
+        ("algo.rollouts=1", "at least 2"),
+        ("task.dof=0", "dof"),
+        ("runs=0", "runs"),
+    ],
+)
+def test_impossible_settings_fail_before_any_work(tmp_path, override, match):
+    out = tmp_path / "bad"
+    r = _cli("task=viapoint_ndof", override, f"hydra.run.dir={out}", cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert match in r.stderr and "Traceback" not in r.stderr
+    assert not (out / "checkpoint.npz").exists()
+
+
+def test_registry_lookup_errors_list_names():
+    import envs
+    from experiments.registry import get_algorithm
+
+    with pytest.raises(ValueError, match="reach_1dof"):
+        envs.get_task_entry("nope")
+    with pytest.raises(ValueError, match="pi2"):
+        get_algorithm("nope")
+
+
+def _run_inprocess(overrides, out_dir):
+    from experiments import policy_search
+    from experiments.run import build
+
+    cfg = _compose(overrides)
+    family, task, learner, params = build(cfg)
+    assert family == "policy_search"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return policy_search.run(cfg, out_dir, task, learner, params)
+
+
+def test_same_seed_gives_identical_metrics_and_resume_continues_exactly(tmp_path):
+    from experiments.policy_search import Interrupted
+
+    full = _run_inprocess(SMALL, tmp_path / "a")
+    again = _run_inprocess(SMALL, tmp_path / "b")
+    np.testing.assert_array_equal(full["learning_curve"], again["learning_curve"])
+    other = _run_inprocess(SMALL + ["seed=1"], tmp_path / "c")
+    assert not np.allclose(other["learning_curve"], full["learning_curve"])
+
+    with pytest.raises(Interrupted):
+        _run_inprocess(SMALL + ["debug.stop_after=4"], tmp_path / "d")
+    assert (tmp_path / "d" / "checkpoint.npz").exists()
+    assert not (tmp_path / "d" / "metrics.json").exists()
+    resumed = _run_inprocess(SMALL + ["resume=true"], tmp_path / "d")
+    np.testing.assert_array_equal(resumed["learning_curve"], full["learning_curve"])
+    np.testing.assert_array_equal(resumed["final_costs"], full["final_costs"])
+
+    # a checkpoint of another configuration is refused, not silently mixed in
+    with pytest.raises(ValueError, match="different configuration"):
+        _run_inprocess(SMALL + ["resume=true", "algo.noise=0.2"], tmp_path / "d")
+
+
+def test_multirun_sweeps_over_a_setting(tmp_path):
+    r = _cli(
+        "-m",
+        *SMALL,
+        "updates=2",
+        "algo.noise=0.05,0.2",
+        f"hydra.sweep.dir={tmp_path / 'sweep'}",
+        cwd=tmp_path,
+    )
+    assert r.returncode == 0, r.stderr
+    metrics = sorted((tmp_path / "sweep").glob("*/metrics.json"))
+    assert len(metrics) == 2
+    noises = sorted(
+        json.loads(p.read_text())["config"]["algo"]["noise"] for p in metrics
+    )
+    assert noises == [0.05, 0.2]
