@@ -156,6 +156,7 @@ def register_algorithm(name: str, entry: AlgoEntry) -> None:
 def get_algorithm(name: str) -> AlgoEntry:
     if name not in ALGORITHMS:
         raise ValueError(
-            f"unknown algorithm {name!r}; valid algorithms: {', '.join(sorted(ALGORITHMS))}"
+            f"unknown algorithm {name!r}; "
+            f"valid algorithms: {', '.join(sorted(ALGORITHMS))}"
         )
     return ALGORITHMS[name]

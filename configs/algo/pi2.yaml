@@ -14,5 +14,5 @@ tuned:
   # thesis 6.6: 4 noisy rollouts per update; 6.7.1: 5 new + 5 reused, gamma 0.99
   arm3_waypoints: {noise: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0], rollouts: 4}
   arm6_waypoint: {noise: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 10.0, 10.0, 10.0, 10.0, 4.0, 1.0], rollouts: 4}
-  door: {noise: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 20.0, 20.0, 10.0, 10.0, 3.0, 3.0, 3.0], rollouts: 5, reuse: 5, decay: 0.99}
+  door: {noise: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 60.0, 60.0, 30.0, 30.0, 10.0, 10.0, 10.0], rollouts: 5, reuse: 5, decay: 0.99}
 noise: ${oc.select:algo.tuned.${task.name}.noise,0.1}

@@ -22,7 +22,7 @@ hydra:
     subdir: ${hydra:job.override_dirname}
   sweeper:
     params:
-      algo.noise: 0.03,0.1,0.3,1.0,3.0
-      # REINFORCE / GPOMDP / FD use 1e-8..1e-5, eNAC 1e-6..1e-2
-      algo.lr: 1e-8,1e-7,1e-6,1e-5,1e-4,1e-3,1e-2
+      algo.noise: 0.01,0.03,0.1,0.3,1.0,3.0
+      # REINFORCE / GPOMDP / FD use 1e-8..1e-5, eNAC 1e-6..1e-1
+      algo.lr: 1e-8,1e-7,1e-6,1e-5,1e-4,1e-3,1e-2,1e-1
       seed: 0,1

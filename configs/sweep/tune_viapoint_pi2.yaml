@@ -13,5 +13,5 @@ hydra:
     subdir: ${hydra:job.override_dirname}
   sweeper:
     params:
-      algo.noise: 0.03,0.1,0.3,1.0,3.0
+      algo.noise: 0.01,0.03,0.1,0.3,1.0,3.0
       seed: 0,1

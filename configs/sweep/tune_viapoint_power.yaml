@@ -13,6 +13,6 @@ hydra:
     subdir: ${hydra:job.override_dirname}
   sweeper:
     params:
-      algo.noise: 0.03,0.1,0.3,1.0,3.0
+      algo.noise: 0.01,0.03,0.1,0.3,1.0,3.0
       algo.lam: 1e2,1e3,1e4,1e5
       seed: 0,1

@@ -1,0 +1,198 @@
+"""Runner for the model-based family (ilqr, ilqg, ddp, sddp) on trajopt tasks.
+
+``experiments.run`` calls :func:`run` for algorithms of kind ``"trajopt"``; it
+writes ``metrics.json`` (atomically), ``trajectories.png``, ``cost.png`` and
+``result.npz`` into the run dir and returns the metrics.
+"""
+
+from __future__ import annotations
+
+import logging
+import pathlib
+import time
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+import pijax  # noqa: F401  (sets XLA_FLAGS before any JAX computation)
+
+log = logging.getLogger("pijax")
+
+_NUMBERS = ("mu_init", "mu_min", "mu_max", "mu_factor", "eig_lambda")
+_NUMBERS += ("accept_ratio", "tol_fun", "tol_grad")
+
+
+def settings(cfg: dict, bounded: bool = True):
+    """Validate an ``algo`` config: ``(SolverConfig, SolverParams)``.
+
+    Raises:
+        ValueError: unknown variant / provider / box mode or bad numbers.
+    """
+    from pijax.trajopt import PROVIDERS, SolverConfig, solver_params
+
+    derivatives = str(cfg.get("derivatives", "autodiff"))
+    if derivatives not in PROVIDERS:
+        raise ValueError(
+            f"unknown derivatives {derivatives!r}; valid: {', '.join(PROVIDERS)}"
+        )
+    variant = str(cfg["name"])
+    if derivatives == "native_fd" and variant in ("ddp", "sddp"):
+        raise ValueError(
+            f"{variant} needs second-order dynamics derivatives; native_fd gives "
+            "first order only (use derivatives=autodiff or mjx_autodiff)"
+        )
+    config = SolverConfig(
+        variant=variant,
+        derivatives=derivatives,
+        box=str(cfg.get("box", "boxqp" if bounded else "none")),
+        max_iterations=int(cfg.get("max_iterations", 100)),
+        eig_fix=bool(cfg.get("eig_fix", False)),
+        boxqp_iterations=int(cfg.get("boxqp_iterations", 25)),
+        mjx_batch_size=int(cfg.get("mjx_batch_size", 50)),
+    )
+    kw = {k: float(cfg[k]) for k in _NUMBERS if cfg.get(k) is not None}
+    if kw.get("mu_factor", 2.0) <= 1.0:
+        raise ValueError("mu_factor must be > 1")
+    if any(kw.get(k, 0.0) < 0 for k in ("mu_init", "mu_min", "eig_lambda")):
+        raise ValueError("mu_init, mu_min and eig_lambda must be >= 0")
+    alphas = cfg.get("alphas")
+    if alphas is not None:
+        alphas = [float(a) for a in alphas]
+        if not alphas or any(not 0.0 < a <= 1.0 for a in alphas):
+            raise ValueError("alphas must be a non-empty list of step sizes in (0, 1]")
+        kw["alphas"] = sorted(alphas, reverse=True)
+    return config, solver_params(**kw)
+
+
+def build(cfg: dict, task):
+    """``(jitted solver, SolverParams)`` for a trajopt ``task``."""
+    from pijax.trajopt import make_solver
+
+    problem = getattr(task, "problem", None)
+    if problem is None:
+        raise ValueError(f"algorithm {cfg['name']!r} needs a trajopt task")
+    config, params = settings(cfg, problem.bounded)
+    if config.box != "none" and not problem.bounded:
+        raise ValueError(f"box={config.box!r} needs a task with control bounds")
+    return make_solver(problem, config), params
+
+
+def _plain(cfg) -> dict:
+    from omegaconf import DictConfig, OmegaConf
+
+    if isinstance(cfg, DictConfig):
+        cfg = OmegaConf.to_container(cfg, resolve=True)
+    cfg = dict(cfg)
+    cfg.pop("hydra", None)
+    return cfg
+
+
+def plot_trajectories(path, task, res) -> None:
+    from experiments.plots import plt, save_figure
+
+    X, U = np.asarray(res.X), np.asarray(res.U)
+    dt = task.problem.dt
+    t = np.arange(X.shape[0]) * dt
+    n, m = X.shape[1], U.shape[1]
+    fig, axes = plt.subplots(n + m, 1, figsize=(6, 1.8 * (n + m)), sharex=True)
+    for i in range(n):
+        axes[i].plot(t, X[:, i])
+        axes[i].axhline(task.goal[i], color="k", ls="--", lw=0.8)
+        axes[i].set_ylabel(task.state_names[i])
+    for j in range(m):
+        ax = axes[n + j]
+        ax.step(t[:-1], U[:, j], where="post", color="C1")
+        if task.problem.bounded:
+            for b in (task.problem.lower[j], task.problem.upper[j]):
+                ax.axhline(b, color="r", ls=":", lw=0.8)
+        ax.set_ylabel(task.control_names[j])
+    axes[-1].set_xlabel("time [s]")
+    save_figure(fig, path)
+
+
+def plot_cost(path, history, title: str) -> None:
+    from experiments.plots import plt, save_figure
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.semilogy(np.arange(len(history)), history, "o-", ms=3)
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("cost")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    save_figure(fig, path)
+
+
+def run(cfg, out_dir) -> dict:
+    """Solve the configured task once; write metrics and plots to ``out_dir``.
+
+    Args:
+        cfg: full resolved config (``DictConfig`` or dict) with ``task``,
+            ``algo``, ``x64``.
+        out_dir: run directory.
+
+    Returns:
+        The metrics dict written to ``metrics.json``.
+    """
+    import envs
+    from experiments.io import write_json, write_npz
+    from pijax.trajopt import STATUS_NAMES
+
+    plain = _plain(cfg)
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if plain.get("x64", False):
+        jax.config.update("jax_enable_x64", True)
+    task_cfg, algo_cfg = dict(plain["task"]), dict(plain["algo"])
+    task = envs.make_task(task_cfg["name"], **task_cfg)
+    solver, sp = build(algo_cfg, task)
+    dtype = jnp.result_type(float)
+    x0 = jnp.asarray(task.x0, dtype)
+    U0 = task.initial_controls(dtype)
+
+    t0 = time.perf_counter()
+    res = jax.block_until_ready(solver(x0, U0, task.params, sp))
+    compile_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    res = jax.block_until_ready(solver(x0, U0, task.params, sp))
+    wall_s = time.perf_counter() - t0
+
+    iterations = int(res.iterations)
+    history = np.asarray(res.cost_history)[: iterations + 1]
+    status = int(res.status)
+    X = np.asarray(res.X)
+    metrics = {
+        "task": task_cfg["name"],
+        "algo": algo_cfg["name"],
+        "final_cost": float(res.cost),
+        "iterations": iterations,
+        "converged": status == 0,
+        "status": STATUS_NAMES[status],
+        "wall_time_s": wall_s,
+        "compile_and_first_solve_s": compile_s,
+        "time_per_iteration_s": wall_s / max(iterations, 1),
+        "final_mu": float(res.mu),
+        "cost_history": history.tolist(),
+        "task_metrics": {
+            "terminal_state_error": task.terminal_error(X),
+            "terminal_state": X[-1].tolist(),
+            "goal": task.goal.tolist(),
+            "max_abs_control": float(np.max(np.abs(np.asarray(res.U)))),
+        },
+        "config": plain,
+    }
+    write_npz(out_dir / "result.npz", X=X, U=np.asarray(res.U), k=res.k, K=res.K)
+    plot_trajectories(out_dir / "trajectories.png", task, res)
+    plot_cost(out_dir / "cost.png", history, f"{task_cfg['name']} / {algo_cfg['name']}")
+    write_json(out_dir / "metrics.json", metrics)
+    log.info(
+        "%s / %s: cost %.6g after %d iterations (%s, %.3f s) -> %s",
+        metrics["task"],
+        metrics["algo"],
+        metrics["final_cost"],
+        iterations,
+        metrics["status"],
+        wall_s,
+        out_dir,
+    )
+    return metrics

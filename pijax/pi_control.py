@@ -1,0 +1,401 @@
+"""Path-integral stochastic optimal control for general systems (thesis chapter 4).
+
+Systems (eq. 4.2) ``dx = (f(x) + G(x) u) dt + B(x) dw`` with cost (eq. 4.3)
+``q(x) + 1/2 u^T R u`` and terminal cost ``phi``. The state is partitioned into
+directly actuated rows ``x^(c)`` (where ``G`` has non-zero rows) and the rest
+(4.2); ``G^(c)``, ``C^(c)`` are the actuated rows.
+
+The controller takes the same :class:`pijax.trajopt.Problem` as the DDP family
+(``dynamics(x, u, t, params)`` continuous drift, ``cost(x, u, t, params)``
+rate, ``terminal_cost(x, params)``) and reads ``f = dynamics(x, 0)``,
+``G = d dynamics / du``, ``q = cost(x, 0)`` and ``R = d^2 cost / du^2`` from it;
+a problem that is not control-affine with quadratic control cost is refused.
+
+Sampling (the path-integral condition ``lambda R^-1 = Sigma_eps``, 4.1): the
+control-channel noise ``eps_t`` has covariance ``lambda R^-1 / dt`` in the
+actuated directions (``G^(c) eps ~ N(0, lambda H / dt)``, ``H = G^(c) R^-1
+G^(c)T``), Euler-Maruyama ``x_{t+1} = x_t + (f + G (u_bar_t + eps_t)) dt``.
+
+Per time step ``i`` and sample ``k``, Table 4.1's generalised path cost is
+
+    S~(tau_i) = phi + sum_{j>=i} q_j dt
+                + 1/2 sum_{j>=i} |x^(c)_{j+1} - x^(c)_j)/dt - f^(c)_j|^2_{H_s^-1} dt
+                + lambda/2 sum_{j>=i} log |lambda H_s(x_j)|          (eq. 4.25)
+
+and ``P(tau_i) = exp(-S~/lambda) / integral`` (eq. 4.27) is a density over
+paths. Evaluated by Monte Carlo with paths sampled from the diffusion driven by
+the current controls ``u_bar + eps`` (``u_bar = 0``: the passive dynamics of
+Table 4.1; ``u_bar`` = the current plan: the iterative form 4.6, eqs
+4.36-4.42), the weights are ``exp(-S~/lambda)`` divided by the sampling
+density. The kinetic and log-determinant terms of the noise cancel exactly
+against that density (the Feynman-Kac form 4.39), leaving
+
+    S_eff(tau_i) = phi + sum_{j>=i} [q_j + (G^(c) u_bar)^T H_s^-1 G^(c) eps_j] dt,
+    P_k(tau_i) = exp(-S_eff / lambda) / sum_k,                       (eq. 4.27)
+    u_L = R^-1 G^(c)T H_s^-1 G^(c) eps                               (eq. 4.28)
+    u_i <- u_bar_i + sum_k P_k(tau_i) u_L,k                          (eq. 4.26)
+
+(for ``u_bar = 0`` the weights are exactly Feynman-Kac's ``exp(-(phi + sum q
+dt) / lambda)``). ``S~`` itself is reported in the info. Special cases (4.4): a
+square invertible ``G^(c)`` gives ``u_L = eps`` (eq. 4.32); a state-independent
+``G`` (``state_dependent_G=False``) lets the projection be computed once.
+
+Risk sensitivity (4.7 with 2.4): with disturbance matrix ``C`` (``dx += sqrt(
+eps/gamma) C L dw``, ``Sigma_d = L L^T``) and risk parameter ``gamma``, the
+quadratic term of the HJB becomes ``M = G R^-1 G^T - C Sigma_d C^T / gamma``
+(eq. 2.118), and the path-integral form holds iff the sampling covariance is
+``lambda M`` with ``lambda M > 0`` (eqs 4.56-4.59). So ``H_s = H - C^(c)
+Sigma_d C^(c)T / gamma`` replaces ``H`` above; a setting with ``H_s`` not
+positive definite is refused before any work (``gamma = inf``: risk neutral).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+MODES = ("iterative", "passive")
+
+
+@dataclasses.dataclass(frozen=True)
+class PIControlConfig:
+    """Static settings.
+
+    Attributes:
+        n_samples: ``K`` sampled trajectories per iteration (>= 2).
+        mode: ``"iterative"`` (4.6) or ``"passive"`` (Table 4.1 from ``u_bar``
+            = the initial controls, no re-sampling around updated controls:
+            every iteration re-estimates from the same sampling distribution).
+        state_dependent_G: ``G`` (and ``C``) depend on the state: recompute the
+            projection and the ``log |H|`` term along each path.
+        risk_sensitive: use the disturbance matrix and ``gamma`` (4.7).
+    """
+
+    n_samples: int = 256
+    mode: str = "iterative"
+    state_dependent_G: bool = True
+    risk_sensitive: bool = False
+
+    def __post_init__(self):
+        if self.n_samples < 2:
+            raise ValueError(f"n_samples must be >= 2, got {self.n_samples}")
+        if self.mode not in MODES:
+            raise ValueError(f"unknown mode {self.mode!r}; valid: {', '.join(MODES)}")
+
+
+class PIControlParams(NamedTuple):
+    """Sweepable numbers: temperature ``lam`` (lambda R^-1 = Sigma_eps) and the
+    risk parameter ``gamma`` (``inf``: risk neutral)."""
+
+    lam: jax.Array
+    gamma: jax.Array = jnp.asarray(jnp.inf)
+
+
+def pi_control_params(lam, gamma=float("inf")) -> PIControlParams:
+    """Validated :class:`PIControlParams` (NumPy checks: nothing is compiled)."""
+    if not (np.isfinite(lam) and lam > 0):
+        raise ValueError(f"lambda must be finite and > 0, got {lam}")
+    if not gamma > 0:
+        raise ValueError(f"gamma must be > 0 (inf for risk neutral), got {gamma}")
+    return PIControlParams(jnp.asarray(lam, float), jnp.asarray(gamma, float))
+
+
+class PIControlState(NamedTuple):
+    """``U: [T, m]`` current controls, ``key``, ``iteration``."""
+
+    U: jax.Array
+    key: jax.Array
+    iteration: jax.Array
+
+
+class PIControlInfo(NamedTuple):
+    """Per-iteration diagnostics.
+
+    Attributes:
+        cost: deterministic cost of the new controls from ``x0``.
+        path_cost: mean generalised path cost ``S~(tau_0)`` (Table 4.1) of the
+            valid samples.
+        nan_samples: samples with non-finite cost (zero weight).
+        ess: effective sample size ``1 / sum P^2`` at ``t_0``.
+        risk_violations: steps where ``lambda H_s`` was not positive definite
+            along a sampled path (state-dependent problems only).
+    """
+
+    cost: jax.Array
+    path_cost: jax.Array
+    nan_samples: jax.Array
+    ess: jax.Array
+    risk_violations: jax.Array
+
+
+class ControlAffine(NamedTuple):
+    """The pieces of eq. 4.2-4.3 read from a Problem."""
+
+    f: object  # (x, t) -> [n]
+    G: object  # (x, t) -> [n, m]
+    q: object  # (x, t) -> []
+    R: jax.Array  # [m, m]
+    C: object | None  # (x, t) -> [n, p] disturbance, or None
+
+
+def control_affine(problem, params, x0, key, disturbance=None) -> ControlAffine:
+    """Split ``problem`` into ``f, G, q, R`` and check that the split is exact.
+
+    Raises:
+        ValueError: if the dynamics are not affine in ``u`` or the cost is not
+            ``q(x) + 1/2 u^T R u`` (checked at random points around ``x0``).
+    """
+    if problem.discrete:
+        raise ValueError("path-integral control needs continuous dynamics (drift f)")
+    m = problem.n_control
+    zero = jnp.zeros(m, jnp.asarray(x0).dtype)
+
+    def f(x, t):
+        return problem.dynamics(x, zero, t, params)
+
+    def G(x, t):
+        return jax.jacfwd(lambda u: problem.dynamics(x, u, t, params))(zero)
+
+    def q(x, t):
+        return problem.cost(x, zero, t, params)
+
+    R = jax.hessian(lambda u: problem.cost(x0, u, 0, params))(zero)
+    ks = jax.random.split(key, 4)
+    for i in range(2):
+        x = x0 + 0.3 * jax.random.normal(ks[2 * i], x0.shape, x0.dtype)
+        u = jax.random.normal(ks[2 * i + 1], (m,), x0.dtype)
+        lin = f(x, 0) + G(x, 0) @ u
+        err = float(jnp.max(jnp.abs(problem.dynamics(x, u, 0, params) - lin)))
+        scale = 1.0 + float(jnp.max(jnp.abs(lin)))
+        if not err <= 1e-5 * scale:
+            raise ValueError(
+                f"dynamics are not control-affine (error {err:.3g}); "
+                "path-integral control needs dx = (f(x) + G(x) u) dt (eq. 4.2)"
+            )
+        c_err = float(
+            jnp.abs(problem.cost(x, u, 0, params) - q(x, 0) - 0.5 * u @ R @ u)
+        )
+        if not c_err <= 1e-6 * (1.0 + abs(float(problem.cost(x, u, 0, params)))):
+            raise ValueError(
+                f"cost is not q(x) + 1/2 u^T R u (error {c_err:.3g}); eq. 4.3 required"
+            )
+    if not bool(jnp.all(jnp.linalg.eigvalsh(R) > 0)):
+        raise ValueError("control cost R must be positive definite")
+    C = None
+    if disturbance is not None:
+        C = lambda x, t: disturbance(x, zero, t, params)  # noqa: E731
+    elif problem.noise is not None:
+        C = lambda x, t: problem.noise(x, zero, t, params)  # noqa: E731
+    return ControlAffine(f, G, q, R, C)
+
+
+def actuated_rows(G0: np.ndarray, tol: float = 1e-12) -> tuple[int, ...]:
+    """Indices of the directly actuated states: rows of ``G`` that are non-zero."""
+    rows = tuple(int(i) for i in np.where(np.abs(np.asarray(G0)).max(axis=1) > tol)[0])
+    if not rows:
+        raise ValueError("G is zero: nothing is actuated")
+    return rows
+
+
+def _H_s(Gc, R_inv, Cc, gamma):
+    """``H_s = G^(c) R^-1 G^(c)T - C^(c) C^(c)T / gamma`` (eqs 2.118, 4.57)."""
+    H = Gc @ R_inv @ Gc.T
+    if Cc is None:
+        return H
+    return H - (Cc @ Cc.T) / gamma
+
+
+def check_risk_condition(problem_ca: ControlAffine, x0, params: PIControlParams, rows):
+    """Refuse settings that violate eq. 4.58: ``lambda H_s`` must be > 0."""
+    R_inv = jnp.linalg.inv(problem_ca.R)
+    Gc = problem_ca.G(x0, 0)[jnp.asarray(rows)]
+    Cc = None if problem_ca.C is None else problem_ca.C(x0, 0)[jnp.asarray(rows)]
+    Hs = _H_s(Gc, R_inv, Cc, params.gamma)
+    ev = np.linalg.eigvalsh(np.asarray(params.lam * Hs))
+    if not np.all(ev > 0):
+        raise ValueError(
+            "risk-sensitive path-integral condition violated (thesis eq. 4.58): "
+            "lambda (G R^-1 G^T - C C^T / gamma) must be positive definite, "
+            f"eigenvalues {np.round(ev, 6).tolist()}; increase gamma or the control "
+            "authority"
+        )
+
+
+class PIController(NamedTuple):
+    """The controller: ``init``, ``update`` (one iteration), ``solve``, ``mpc``,
+    ``check`` (eq. 4.58 before any work) and the actuated ``rows``."""
+
+    config: PIControlConfig
+    init: object
+    update: object
+    solve: object
+    mpc: object
+    check: object
+    rows: tuple
+
+
+def make_pi_control(
+    config: PIControlConfig, problem, params_problem, x0, disturbance=None
+) -> PIController:
+    """Build the controller for ``problem`` (shapes and the split are static).
+
+    Args:
+        config: static settings.
+        problem: a :class:`pijax.trajopt.Problem` with continuous dynamics.
+        params_problem: the problem's own ``params`` pytree.
+        x0: a representative start state (for the checks and the partition).
+        disturbance: optional ``(x, u, t, params) -> [n, p]`` matrix ``C
+            Sigma_d^(1/2)`` of risk sensitivity; defaults to ``problem.noise``.
+    """
+    x0 = jnp.asarray(x0, float)
+    ca = control_affine(problem, params_problem, x0, jax.random.PRNGKey(0), disturbance)
+    if config.risk_sensitive and ca.C is None:
+        raise ValueError("risk_sensitive needs a disturbance matrix (problem.noise)")
+    rows = actuated_rows(np.asarray(ca.G(x0, 0)))
+    idx = jnp.asarray(rows)
+    c = len(rows)
+    T, m, dt = problem.horizon, problem.n_control, problem.dt
+    R_inv = jnp.linalg.inv(ca.R)
+    square = c == m  # 4.4: u_L = eps when G^(c) is square and invertible
+    risk = config.risk_sensitive
+
+    def pieces(x, t, gamma):
+        """Projection ``W`` (eps = W z), local-control map and ``H_s``."""
+        Gc = ca.G(x, t)[idx]
+        Cc = ca.C(x, t)[idx] if risk else None
+        Hs = _H_s(Gc, R_inv, Cc, gamma)
+        H0 = Gc @ R_inv @ Gc.T
+        # eps in the range of R^-1 G^(c)T, with G^(c) eps ~ N(0, lambda H_s / dt)
+        W = R_inv @ Gc.T @ jnp.linalg.solve(H0, jnp.linalg.cholesky(Hs))
+        Hs_inv = jnp.linalg.inv(Hs)
+        local = R_inv @ Gc.T @ Hs_inv @ Gc  # eq. 4.28: u_L = local @ eps
+        if square and not risk:
+            local = jnp.eye(m, dtype=x.dtype)  # eq. 4.32
+        return Gc, W, Hs, Hs_inv, local
+
+    def sample_path(x_init, U_bar, z, lam, gamma):
+        """One sampled trajectory: per-step cost pieces and local controls."""
+        const = None if config.state_dependent_G else pieces(x_init, 0, gamma)
+
+        def step(x, inp):
+            t, u_bar, z_t = inp
+            Gc, W, Hs, Hs_inv, local = (
+                const if const is not None else pieces(x, t, gamma)
+            )
+            eps = jnp.sqrt(lam / dt) * (W @ z_t)
+            ge, gu = Gc @ eps, Gc @ u_bar
+            sign, logdet = jnp.linalg.slogdet(lam * Hs)
+            # Table 4.1 running terms of S~ for the path driven by u_bar + eps:
+            tilde = (ca.q(x, t) + 0.5 * (gu + ge) @ Hs_inv @ (gu + ge)) * dt
+            tilde = tilde + 0.5 * lam * logdet  # eq. 4.25
+            # minus lambda log(proposal density): the kinetic and log-det terms
+            # of eps cancel, leaving q + (G u_bar)^T H_s^-1 G eps (+ a term that
+            # is the same for every sample, dropped)
+            eff = (ca.q(x, t) + gu @ Hs_inv @ ge) * dt
+            bad = (sign <= 0).astype(jnp.int32)
+            x_next = x + (ca.f(x, t) + ca.G(x, t) @ (u_bar + eps)) * dt
+            return x_next, (eff, tilde, local @ eps, bad)
+
+        ts = jnp.arange(T)
+        xT, (eff, tilde, u_loc, bad) = jax.lax.scan(step, x_init, (ts, U_bar, z))
+        phi = problem.terminal_cost(xT, params_problem)
+        return eff, phi + jnp.sum(tilde), phi, u_loc, jnp.sum(bad)
+
+    def deterministic_cost(x_init, U):
+        from pijax.trajopt.problem import rollout, trajectory_cost
+
+        X = rollout(problem, x_init, U, params_problem)
+        return trajectory_cost(problem, X, U, params_problem)
+
+    def init(key, U0) -> PIControlState:
+        U0 = jnp.asarray(U0, float)
+        if U0.shape != (T, m):
+            raise ValueError(f"U0 must be [{T}, {m}], got {U0.shape}")
+        return PIControlState(U0, key, jnp.zeros((), jnp.int32))
+
+    def update(state: PIControlState, x_init, params: PIControlParams, U_sample=None):
+        """One iteration; ``U_sample`` (passive mode) is the sampling nominal."""
+        key, sub = jax.random.split(state.key)
+        z = jax.random.normal(sub, (config.n_samples, T, c), x_init.dtype)
+        nominal = state.U if U_sample is None else U_sample
+        run, s_tilde, phi, u_loc, bad = jax.vmap(
+            lambda zk: sample_path(x_init, nominal, zk, params.lam, params.gamma)
+        )(z)
+        to_go = jnp.flip(jnp.cumsum(jnp.flip(run, 1), 1), 1) + phi[:, None]  # [K, T]
+        valid = jnp.all(jnp.isfinite(to_go), axis=1) & jnp.all(
+            jnp.isfinite(u_loc), (1, 2)
+        )
+        S = jnp.where(valid[:, None], to_go, jnp.inf)
+        s_min = jnp.min(S, axis=0, keepdims=True)
+        w = jnp.where(valid[:, None], jnp.exp(-(S - s_min) / params.lam), 0.0)
+        P = w / jnp.maximum(jnp.sum(w, axis=0, keepdims=True), 1e-300)  # eq. 4.27
+        u_loc = jnp.where(valid[:, None, None], u_loc, 0.0)
+        du = jnp.einsum("kt,ktm->tm", P, u_loc)  # eq. 4.26
+        U_new = nominal + du
+        info = PIControlInfo(
+            cost=deterministic_cost(x_init, U_new),
+            path_cost=jnp.sum(jnp.where(valid, s_tilde, 0.0))
+            / jnp.maximum(valid.sum(), 1),
+            nan_samples=jnp.sum(~valid).astype(jnp.int32),
+            ess=1.0 / jnp.sum(P[:, 0] ** 2),
+            risk_violations=jnp.sum(bad).astype(jnp.int32),
+        )
+        return PIControlState(U_new, key, state.iteration + 1), info
+
+    def solve(key, x_init, U0, params: PIControlParams, iterations: int):
+        """``iterations`` updates from ``U0`` via ``lax.scan``; returns
+        ``(state, info stacked over iterations)``. In passive mode every
+        iteration re-estimates from samples of the diffusion around ``U0``
+        (Table 4.1), so iterations only average out sampling error."""
+        state = init(key, U0)
+        sample_nominal = state.U if config.mode == "passive" else None
+
+        def body(s, _):
+            return update(s, x_init, params, sample_nominal)
+
+        return jax.lax.scan(body, state, None, length=iterations)
+
+    def mpc(
+        key,
+        x_init,
+        U0,
+        params: PIControlParams,
+        n_steps: int,
+        iterations: int,
+        noise_std=0.0,
+    ):
+        """Receding horizon: re-plan ``iterations`` updates per step from the
+        current state, apply the first control, shift the plan (warm start).
+
+        Returns:
+            ``X: [n_steps + 1, n]``, ``U: [n_steps, m]`` applied controls.
+        """
+        state = init(key, U0)
+
+        def body(carry, _):
+            s, x = carry
+            s, _ = jax.lax.scan(
+                lambda s_, __: update(s_, x, params), s, None, length=iterations
+            )
+            u = s.U[0]
+            k, sub = jax.random.split(s.key)
+            w = noise_std * jnp.sqrt(dt) * jax.random.normal(sub, (m,), x.dtype)
+            x_next = x + (ca.f(x, 0) + ca.G(x, 0) @ (u + w / dt)) * dt
+            shifted = jnp.concatenate([s.U[1:], s.U[-1:]], axis=0)
+            return (PIControlState(shifted, k, s.iteration), x_next), (x_next, u)
+
+        _, (X, U) = jax.lax.scan(
+            body, (state, jnp.asarray(x_init, float)), None, length=n_steps
+        )
+        return jnp.concatenate([jnp.asarray(x_init, float)[None], X]), U
+
+    def check(params: PIControlParams, x_init=x0):
+        """Refuse, before any work, settings that violate eq. 4.58."""
+        if risk:
+            check_risk_condition(ca, jnp.asarray(x_init, float), params, rows)
+
+    return PIController(config, init, update, solve, mpc, check, rows)

@@ -1,0 +1,268 @@
+"""Policy-gradient baselines and PoWER against analytic answers.
+
+The reference problem is a Gaussian (parameter-space) policy on a quadratic
+cost: ``J(theta_t)`` is quadratic in the time-varying parameters, so for
+zero-mean exploration ``grad_theta E[J(theta + eps)] = grad J(theta)`` exactly
+(computed by ``jax.grad`` of the noiseless cost), and the Fisher matrix of the
+exploration is ``diag(1 / sigma^2)`` for ``constant`` noise.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import envs
+from experiments.registry import get_algorithm
+from pijax.enac import enac_direction, make_enac
+from pijax.exploration import most_active_mask, sample_eps
+from pijax.fd import fd_gradient
+from pijax.gpomdp import gpomdp_gradient
+from pijax.learner import Batch, Samples, make_batch, make_run
+from pijax.policy_gradient import (
+    EstimatorContext,
+    PGConfig,
+    broadcast_sigma,
+    noise_onset,
+    pg_params,
+)
+from pijax.power import PoWERConfig, make_power, power_params, power_weights
+from pijax.reinforce import reinforce_gradient
+from pijax.task import RolloutResult, TaskSpec, noiseless_cost
+
+N, D, B = 4, 2, 3
+
+
+class QuadraticTask:
+    """Tiny episodic task, quadratic in ``theta_t: [N, D, B]``."""
+
+    name = "quadratic"
+    plot_kind = "dmp"
+
+    def __init__(self):
+        k1, k2, k3 = jax.random.split(jax.random.PRNGKey(42), 3)
+        self.spec = TaskSpec(n_steps=N, n_dof=D, n_basis=B, dt=0.1)
+        self.g = jax.random.uniform(k1, (N, D, B), minval=0.2, maxval=1.0)
+        self.target = jax.random.normal(k2, (N, D))
+        self.theta_star = jax.random.normal(k3, (D, B))
+        self.control_weight = jnp.array([0.3, 0.1])
+        self.activation = jax.nn.softmax(
+            -((jnp.arange(N)[:, None] - jnp.linspace(0, N - 1, B)) ** 2), axis=-1
+        )[:, None, :] * jnp.ones((1, D, 1))
+
+    def initial_theta(self, key):
+        return jnp.zeros((D, B))
+
+    def rollout(self, theta_t):
+        f = jnp.einsum("ndb,ndb->nd", self.g, theta_t)
+        q = 0.5 * jnp.sum((f - self.target) ** 2, axis=-1)
+        phi = jnp.sum((theta_t[-1] - self.theta_star) ** 2)
+        return RolloutResult(q=q, phi=phi, basis=self.g)
+
+    def describe(self, theta):
+        return {}
+
+
+TASK = QuadraticTask()
+THETA = jnp.full((D, B), 0.3)
+SIGMA = jnp.array([[0.05, 0.1, 0.2], [0.3, 0.15, 0.4]])
+
+
+def true_gradient():
+    return jax.grad(lambda th: noiseless_cost(TASK, th))(THETA)
+
+
+def make_ctx(mode: str, per_block: bool = True) -> EstimatorContext:
+    onset = noise_onset(mode, TASK.activation)
+    return EstimatorContext(THETA, SIGMA, onset, per_block)
+
+
+def draw_batches(mode: str, K: int, M: int, seed: int = 0) -> Batch:
+    """``M`` independent batches of ``K`` rollouts (leading axis ``M``)."""
+
+    def one(key):
+        eps = sample_eps(key, mode, SIGMA, TASK.activation, K)
+        return make_batch(TASK, Samples(THETA + eps, eps))
+
+    return jax.vmap(one)(jax.random.split(jax.random.PRNGKey(seed), M))
+
+
+def rms_errors(estimator, mode, target, Ks, M=64, per_block=True):
+    ctx = make_ctx(mode, per_block)
+    out = []
+    for i, K in enumerate(Ks):
+        est = jax.jit(jax.vmap(lambda b: estimator(b, ctx)))(
+            draw_batches(mode, K, M, i)
+        )
+        err = jnp.sqrt(jnp.mean(jnp.sum((est - target) ** 2, axis=(1, 2))))
+        out.append(float(err / jnp.linalg.norm(target)))
+    return np.asarray(out)
+
+
+KS = (32, 128, 512, 2048)
+
+
+def assert_root_k(errors):
+    """Error shrinks like ``1 / sqrt(K)``: log-log slope near -1/2, small at the end."""
+    slope = np.polyfit(np.log(KS), np.log(errors), 1)[0]
+    assert -0.65 < slope < -0.35, (slope, errors)
+    assert errors[-1] < 0.5 * errors[0], errors
+
+
+@pytest.mark.parametrize("mode", ["constant", "per_step"])
+@pytest.mark.parametrize(
+    "estimator",
+    [reinforce_gradient, gpomdp_gradient, fd_gradient],
+    ids=lambda f: f.__name__,
+)
+def test_gradient_estimates_converge_to_the_analytic_gradient(estimator, mode):
+    errors = rms_errors(estimator, mode, true_gradient(), KS)
+    assert_root_k(errors)
+
+
+def test_active_basis_estimates_the_gradient_through_the_active_basis_only():
+    """With noise only on the most active basis, the score sees the masked path."""
+    active = most_active_mask(TASK.activation)  # where each draw acts
+
+    def cost_of_draw(z):
+        theta_t = THETA + active * z
+        res = TASK.rollout(theta_t)
+        ctrl = 0.5 * jnp.einsum("d,ndb->n", TASK.control_weight, theta_t**2)
+        return res.phi + jnp.sum(res.q) + jnp.sum(ctrl)
+
+    masked = jax.grad(cost_of_draw)(jnp.zeros((D, B)))
+    errors = rms_errors(reinforce_gradient, "active_basis", masked, KS)
+    assert_root_k(errors)
+
+
+@pytest.mark.parametrize("per_block", [True, False])
+def test_enac_direction_is_the_fisher_preconditioned_gradient(per_block):
+    g = true_gradient()
+    natural = SIGMA**2 * g  # F^-1 grad J with F = diag(1 / sigma^2)
+    cos = lambda a, b: float(jnp.sum(a * b) / jnp.linalg.norm(a) / jnp.linalg.norm(b))
+    assert cos(natural, g) < 0.9  # the preconditioning changes the direction
+    errors = rms_errors(enac_direction, "constant", natural, KS, per_block=per_block)
+    assert_root_k(errors)
+    ctx = make_ctx("constant", per_block)
+    w = enac_direction(
+        jax.tree.map(lambda a: a[0], draw_batches("constant", 4096, 1)), ctx
+    )
+    assert cos(w, natural) > 0.99
+    assert cos(w, g) < 0.95
+
+
+def _with_invalid(batch: Batch, bad: np.ndarray) -> Batch:
+    """Mark rollouts ``bad`` invalid the way :func:`make_batch` does."""
+    valid = batch.valid & ~jnp.asarray(bad)
+
+    def clean(a):
+        return jnp.where(valid.reshape(valid.shape + (1,) * (a.ndim - 1)), a, 0.0)
+
+    return batch._replace(
+        q=clean(batch.q),
+        phi=clean(batch.phi),
+        basis=clean(batch.basis),
+        control=clean(batch.control),
+        cost=jnp.where(valid, batch.cost, jnp.inf),
+        valid=valid,
+    )
+
+
+@pytest.mark.parametrize(
+    "estimator",
+    [reinforce_gradient, gpomdp_gradient, fd_gradient, enac_direction],
+    ids=lambda f: f.__name__,
+)
+def test_invalid_rollouts_get_zero_weight(estimator):
+    batch = jax.tree.map(lambda a: a[0], draw_batches("constant", 24, 1, seed=7))
+    bad = np.zeros(24, bool)
+    bad[[3, 10, 17]] = True
+    # poison the invalid rollouts' noise too: it must not leak into the estimate
+    poisoned = _with_invalid(batch, bad)
+    poisoned = poisoned._replace(eps=poisoned.eps.at[bad].set(1e6))
+    keep = np.flatnonzero(~bad)
+    subset = jax.tree.map(lambda a: a[keep], batch)
+    ctx = make_ctx("constant")
+    got = estimator(poisoned, ctx)
+    assert bool(jnp.all(jnp.isfinite(got)))
+    np.testing.assert_allclose(got, estimator(subset, ctx), rtol=1e-8, atol=1e-10)
+
+
+def test_power_weights_and_pool():
+    w = power_weights(jnp.array([3.0, 1.0, jnp.inf, 2.0]), jnp.asarray(1.0))
+    expected = np.exp(-np.array([2.0, 0.0, 1.0]))
+    np.testing.assert_allclose(w[jnp.array([0, 1, 3])], expected / expected.sum())
+    assert float(w[2]) == 0.0
+    # with a tiny temperature PoWER jumps to the best explored parameters seen
+    learner = make_power(
+        PoWERConfig(n_rollouts=6, n_best=3, noise_mode="constant"), TASK
+    )
+    params = power_params(0.2, 1e-9)
+    state = learner.init(jax.random.PRNGKey(0), THETA, params)
+    state, samples = learner.ask(state, params)
+    batch = make_batch(TASK, samples)
+    new, info = learner.tell(state, params, batch)
+    best = int(jnp.argmin(batch.cost))
+    np.testing.assert_allclose(new.theta, samples.theta_t[best, 0], atol=1e-12)
+    np.testing.assert_allclose(jnp.sort(batch.cost)[:3], new.pool_cost)
+    assert float(info.best_cost) == float(jnp.min(batch.cost))
+
+
+def test_enac_refuses_too_few_rollouts_before_any_work():
+    task = envs.make_task("reach_1dof")
+    with pytest.raises(ValueError, match="at least 11 rollouts"):
+        make_enac(PGConfig(n_rollouts=10), task)
+    with pytest.raises(ValueError, match="at least 21 rollouts"):
+        make_enac(
+            PGConfig(n_rollouts=15, per_block=False),
+            envs.make_task("viapoint_ndof", dof=2),
+        )
+    cfg = {"name": "enac", "rollouts": 2, "noise": 0.1, "lr": 1e-4}
+    with pytest.raises(ValueError, match="eNAC needs"):
+        get_algorithm("enac").build(cfg, task)
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [{"lr": -1.0}, {"noise": 0.0}, {"optimizer": "lbfgs"}, {"noise_mode": "x"}],
+)
+def test_registry_validates_gradient_settings(bad):
+    cfg = {"name": "reinforce", "rollouts": 15, "noise": 0.1, "lr": 1e-6, **bad}
+    entry = get_algorithm("reinforce")
+    with pytest.raises(ValueError):
+        entry.validate(cfg)
+
+
+LOWER = {  # settings for 40 updates on reach_1dof (the tuned ones are in configs)
+    "fd": {"noise": 0.1, "lr": 1e-6},
+    "reinforce": {"noise": 0.1, "lr": 1e-6},
+    "gpomdp": {"noise": 0.1, "lr": 1e-6},
+    "enac": {"noise": 0.1, "lr": 1e-4},
+    "power": {"noise": 0.1, "lam": 1e4},
+}
+
+
+@pytest.mark.parametrize("name", sorted(LOWER))
+def test_each_learner_lowers_the_reach_cost(name):
+    task = envs.make_task("reach_1dof")
+    cfg = {"name": name, "rollouts": 15, **LOWER[name]}
+    learner, params = get_algorithm(name).build(cfg, task)
+    keys = jax.random.split(jax.random.PRNGKey(1), 2)
+    theta0 = jax.vmap(task.initial_theta)(keys)
+    state = jax.vmap(learner.init, in_axes=(0, 0, None))(keys, theta0, params)
+    run = jax.jit(jax.vmap(make_run(learner, task, 40), in_axes=(0, None)))
+    _, info = run(state, params)
+    initial = jax.vmap(lambda th: noiseless_cost(task, th))(theta0)
+    final = info.eval_cost[:, -1]
+    assert bool(jnp.all(final < 0.3 * initial)), (initial, final)
+    assert int(jnp.sum(info.nan_rollouts)) == 0
+
+
+def test_sigma_broadcast_matches_sample_eps():
+    np.testing.assert_allclose(
+        broadcast_sigma(jnp.array([1.0, 2.0]), (D, B))[:, 0], [1, 2]
+    )
+    params = pg_params([0.1, 0.2], 1e-3)
+    assert params.noise.shape == (2,)

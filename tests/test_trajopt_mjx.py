@@ -1,0 +1,93 @@
+"""MJX tasks: derivative providers agree, swing-up, and the runner end to end."""
+
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from omegaconf import OmegaConf
+
+from envs.trajopt_tasks import cartpole, pendulum
+from experiments import trajopt
+from pijax.trajopt import (
+    CONVERGED,
+    Expansion,
+    SolverConfig,
+    linearize,
+    make_solver,
+    solver_params,
+    step,
+)
+
+
+def _random_trajectory(task, T, seed):
+    rng = np.random.default_rng(seed)
+    n, m = task.problem.n_state, task.problem.n_control
+    X = jnp.asarray(rng.normal(size=(T + 1, n)))
+    U = jnp.asarray(rng.uniform(-1.5, 1.5, size=(T, m)))
+    return X, U
+
+
+def _jit_linearize(problem, expansion, provider):
+    return jax.jit(
+        lambda X, U, params: linearize(problem, X, U, params, expansion, provider, 2)
+    )
+
+
+def test_mjx_autodiff_matches_native_fd_and_the_pure_jax_twin():
+    T = 4
+    e = Expansion(1, 0)
+    for task, seed in [(pendulum(horizon=T), 0), (cartpole(horizon=T), 1)]:
+        X, U = _random_trajectory(task, T, seed)
+        problem, params = task.problem, task.params
+        a = _jit_linearize(problem, e, "mjx_autodiff")(X, U, params)
+        b = linearize(problem, X, U, params, e, "native_fd")
+        np.testing.assert_allclose(a.fx, b.fx, atol=1e-6, err_msg=task.name)
+        np.testing.assert_allclose(a.fu, b.fu, atol=1e-6, err_msg=task.name)
+        assert np.max(np.abs(np.asarray(a.fx) - np.eye(a.fx.shape[-1]))) > 1e-3
+    # the pure-JAX pendulum is the same step, so plain autodiff agrees too
+    mjx_task, jax_task = pendulum(horizon=T), pendulum(horizon=T, dynamics="jax")
+    X, U = _random_trajectory(mjx_task, T, 2)
+    ref = linearize(jax_task.problem, X, U, jax_task.params, e, "autodiff")
+    fd = linearize(mjx_task.problem, X, U, mjx_task.params, e, "native_fd")
+    np.testing.assert_allclose(ref.fx, fd.fx, atol=1e-6)
+    np.testing.assert_allclose(ref.fu, fd.fu, atol=1e-6)
+    x_mjx = step(mjx_task.problem, X[0], U[0], 0, mjx_task.params)
+    x_jax = step(jax_task.problem, X[0], U[0], 0, jax_task.params)
+    np.testing.assert_allclose(x_mjx, x_jax, atol=1e-12)
+
+
+def test_ddp_and_ilqr_swing_up_the_pendulum():
+    task = pendulum(horizon=200, dynamics="jax")
+    x0, U0 = jnp.asarray(task.x0), task.initial_controls()
+    sp = solver_params(tol_fun=1e-5)
+    out = {}
+    for variant in ("ilqr", "ddp"):
+        config = SolverConfig(variant=variant, box="boxqp", max_iterations=300)
+        out[variant] = make_solver(task.problem, config)(x0, U0, task.params, sp)
+    for variant, res in out.items():
+        assert int(res.status) == CONVERGED, variant
+        assert task.terminal_error(res.X) < 0.05, variant
+        assert np.max(np.abs(np.asarray(res.U))) <= 2.0 + 1e-12
+    assert int(out["ddp"].iterations) <= int(out["ilqr"].iterations)
+
+
+def test_runner_writes_metrics_and_plots(tmp_path):
+    cfg = OmegaConf.create(
+        {
+            "task": {"name": "pendulum", "updates": 1, "horizon": 40},
+            "algo": {"name": "ilqr", "derivatives": "native_fd", "max_iterations": 30},
+            "seed": 0,
+            "x64": True,
+        }
+    )
+    metrics = trajopt.run(cfg, tmp_path)
+    on_disk = json.loads((tmp_path / "metrics.json").read_text())
+    for key in ("final_cost", "iterations", "converged", "wall_time_s", "task_metrics"):
+        assert key in on_disk
+    assert on_disk["final_cost"] == metrics["final_cost"]
+    assert on_disk["config"]["task"]["horizon"] == 40
+    assert metrics["final_cost"] < metrics["cost_history"][0]
+    assert metrics["task_metrics"]["terminal_state_error"] >= 0.0
+    assert (tmp_path / "trajectories.png").stat().st_size > 0
+    assert (tmp_path / "cost.png").stat().st_size > 0

@@ -1,0 +1,282 @@
+"""iLQR / iLQG / DDP / SDDP on pure-JAX problems: analytic references (float64)."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from envs.trajopt_tasks import unicycle
+from experiments.trajopt import settings
+from pijax.trajopt import (
+    CONVERGED,
+    Expansion,
+    Linearization,
+    Problem,
+    SolverConfig,
+    box_qp,
+    make_mpc,
+    make_solver,
+    q_terms,
+    solve,
+    solver_params,
+)
+
+N, M, T, DT = 3, 2, 12, 0.1
+
+
+def _linear_system(seed=0):
+    rng = np.random.default_rng(seed)
+    A = np.eye(N) + DT * rng.normal(size=(N, N))
+    B = DT * rng.normal(size=(N, M)) + DT * np.eye(N, M)
+    return A, B
+
+
+Q, R, QF = np.eye(N), 0.1 * np.eye(M), 10.0 * np.eye(N)
+X0 = np.array([1.0, -1.0, 0.5])
+
+
+def _lq_problem(A, B, noise=None):
+    return Problem(
+        dynamics=lambda x, u, t, p: A @ x + B @ u,
+        cost=lambda x, u, t, p: (0.5 * x @ Q @ x + 0.5 * u @ R @ u) / DT,
+        terminal_cost=lambda x, p: 0.5 * x @ QF @ x,
+        n_state=N,
+        n_control=M,
+        horizon=T,
+        dt=DT,
+        noise=noise,
+        discrete=True,
+    )
+
+
+def _riccati(A, B, extra_uu=lambda S: 0.0):
+    """Plain NumPy finite-horizon Riccati recursion: gains [T, m, n], S_0."""
+    S, gains = QF, []
+    for _ in range(T):
+        Quu = R + B.T @ S @ B + extra_uu(S)
+        Qux = B.T @ S @ A
+        K = -np.linalg.solve(Quu, Qux)
+        gains.append(K)
+        S = Q + A.T @ S @ A + Qux.T @ K
+        S = 0.5 * (S + S.T)
+    return np.array(gains[::-1]), S
+
+
+def _run(problem, variant, x0=X0, **kw):
+    solver = make_solver(problem, SolverConfig(variant=variant, max_iterations=50))
+    U0 = jnp.zeros((problem.horizon, problem.n_control))
+    return solver(jnp.asarray(x0), U0, {}, solver_params(**kw))
+
+
+def test_ilqr_solves_lqr_in_one_iteration_with_riccati_gains():
+    A, B = _linear_system()
+    res = _run(_lq_problem(A, B), "ilqr")
+    gains, S0 = _riccati(A, B)
+    assert int(res.status) == CONVERGED
+    assert int(res.iterations) == 1
+    np.testing.assert_allclose(res.K, gains, atol=1e-8)
+    np.testing.assert_allclose(res.Vxx[0], S0, atol=1e-8)
+    np.testing.assert_allclose(res.cost, 0.5 * X0 @ S0 @ X0, rtol=1e-8)
+    # the open-loop controls are the closed-loop LQR trajectory
+    x, U = X0, []
+    for K in gains:
+        U.append(K @ x)
+        x = A @ x + B @ U[-1]
+    np.testing.assert_allclose(res.U, np.array(U), atol=1e-8)
+
+
+def test_control_multiplicative_noise_shrinks_controls_as_in_closed_form():
+    A, B = _linear_system(1)
+    sigma = 2.0
+    # column i of F is sigma * B_i * u_i, so C_i = sqrt(dt) sigma B_i e_i^T
+    noise = lambda x, u, t, p: sigma * B * u[None, :]
+    res = _run(_lq_problem(A, B, noise), "ilqg")
+    det = _run(_lq_problem(A, B), "ilqr")
+    extra = lambda S: DT * sigma**2 * np.diag(np.diag(B.T @ S @ B))
+    gains, S0 = _riccati(A, B, extra)
+    assert int(res.status) == CONVERGED
+    np.testing.assert_allclose(res.K, gains, atol=1e-8)
+    np.testing.assert_allclose(res.cost, 0.5 * X0 @ S0 @ X0, rtol=1e-8)
+    x, U = X0, []
+    for K in gains:
+        U.append(K @ x)
+        x = A @ x + B @ U[-1]
+    np.testing.assert_allclose(res.U, np.array(U), atol=1e-8)
+    # minimal intervention: smaller open-loop controls than the deterministic ones
+    assert np.linalg.norm(res.U) < 0.95 * np.linalg.norm(det.U)
+    assert np.all(np.abs(res.U[0]) < np.abs(det.U[0]))
+
+
+@pytest.mark.parametrize("noisy, deterministic", [("ilqg", "ilqr"), ("sddp", "ddp")])
+def test_additive_noise_gives_the_deterministic_solution(noisy, deterministic):
+    task = unicycle(horizon=25)
+    F = 0.3 * jnp.array([[1.0, 0.0], [0.5, 1.0], [0.0, 2.0]])
+    problem = dataclasses.replace(task.problem, noise=lambda x, u, t, p: F)
+    sp = solver_params(tol_fun=1e-12)
+    cfg = dict(max_iterations=60)
+    U0 = jnp.zeros((25, 2))
+    x0 = jnp.asarray(task.x0)
+    a = make_solver(problem, SolverConfig(variant=noisy, **cfg))(
+        x0, U0, task.params, sp
+    )
+    b = make_solver(problem, SolverConfig(variant=deterministic, **cfg))(
+        x0, U0, task.params, sp
+    )
+    assert int(a.status) == int(b.status) == CONVERGED
+    np.testing.assert_allclose(a.U, b.U, atol=1e-8)
+    np.testing.assert_allclose(a.K, b.K, atol=1e-7)
+    # the noise only adds the constant gamma = 1/2 sum c^T S c (eq. 2.59)
+    c = np.sqrt(task.problem.dt) * np.asarray(F)
+    gamma = 0.5 * np.einsum("ip,tij,jp->", c, np.asarray(b.Vxx[1:]), c)
+    np.testing.assert_allclose(a.cost - b.cost, gamma, rtol=1e-6)
+
+
+def test_sddp_q_terms_are_exact_derivatives_of_the_expected_cost_to_go():
+    """With a quadratic V, E[V(f + c xi)] = V(f) + 1/2 sum_i c_i^T S c_i exactly."""
+    n, m, p = 3, 2, 2
+    rng = np.random.default_rng(3)
+    W, G = rng.normal(size=(n, n + m)), rng.normal(size=(n, p, n + m))
+    f = lambda z: jnp.tanh(W @ z) + z[:n] ** 2 * 0.1
+    c = lambda z: jnp.sin(G @ z) * (1 + z[n] ** 2)
+    Vx, S = jnp.asarray(rng.normal(size=n)), jnp.asarray(np.eye(n) * 2 + 0.1)
+    z0 = jnp.asarray(rng.normal(size=n + m))
+    x_next = f(z0)
+
+    def expected_q(z):
+        c_z, dx = c(z), f(z) - x_next
+        noise = 0.5 * jnp.einsum("ip,ij,jp->", c_z, S, c_z)
+        return 0.5 * z @ z + Vx @ dx + 0.5 * dx @ S @ dx + noise
+
+    J = jax.jacfwd(f)(z0)
+    Hf = jax.hessian(f)(z0)
+    dc, Hc = jax.jacfwd(c)(z0), jax.hessian(c)(z0)
+    lin = Linearization(
+        fx=J[:, :n],
+        fu=J[:, n:],
+        fxx=Hf[:, :n, :n],
+        fxu=Hf[:, :n, n:],
+        fuu=Hf[:, n:, n:],
+        c=c(z0),
+        cx=dc[..., :n],
+        cu=dc[..., n:],
+        cxx=Hc[..., :n, :n],
+        cxu=Hc[..., :n, n:],
+        cuu=Hc[..., n:, n:],
+        lx=z0[:n],
+        lu=z0[n:],
+        lxx=jnp.eye(n),
+        lux=jnp.zeros((m, n)),
+        luu=jnp.eye(m),
+        hx=None,
+        hxx=None,
+    )
+    Qx, Qu, Qxx, Qux, Quu = q_terms(lin, Vx, S, Expansion(2, 2))
+    g, H = jax.grad(expected_q)(z0), jax.hessian(expected_q)(z0)
+    np.testing.assert_allclose(jnp.concatenate([Qx, Qu]), g, atol=1e-10)
+    np.testing.assert_allclose(Qxx, H[:n, :n], atol=1e-10)
+    np.testing.assert_allclose(Qux, H[n:, :n], atol=1e-10)
+    np.testing.assert_allclose(Quu, H[n:, n:], atol=1e-10)
+    # iLQG keeps the first-order noise terms only (eqs 8.6-8.7), so it differs
+    _, _, _, _, Quu1 = q_terms(lin, Vx, S, Expansion(1, 1))
+    assert not np.allclose(Quu1, Quu, atol=1e-3)
+
+
+def test_box_qp_matches_mujoco():
+    rng = np.random.default_rng(4)
+    for trial in range(20):
+        m = int(rng.integers(1, 7))
+        L = rng.normal(size=(m, m))
+        H = L @ L.T + 0.1 * np.eye(m)
+        g = 3.0 * rng.normal(size=m)
+        lower = -rng.uniform(0.1, 1.0, size=m)
+        upper = rng.uniform(0.1, 1.0, size=m)
+        ref = np.zeros(m)
+        R = np.zeros((m, m + 7))
+        index = np.zeros(m, np.int32)
+        rank = mujoco.mju_boxQP(ref, R, index, H, g, lower, upper)
+        res = jax.jit(box_qp)(H, g, lower, upper)
+        assert rank >= 0
+        np.testing.assert_allclose(res.x, ref, atol=1e-6, err_msg=f"trial {trial}")
+        assert int(np.sum(res.free)) == rank
+        assert np.all(res.x >= lower) and np.all(res.x <= upper)
+
+
+@pytest.mark.parametrize("box", ["boxqp", "clamp_step"])
+def test_bounded_problem_never_leaves_its_bounds(box):
+    task = unicycle(horizon=30)
+    problem = dataclasses.replace(task.problem, lower=(-0.5, -0.4), upper=(0.5, 0.4))
+    solver = make_solver(
+        problem, SolverConfig(variant="ilqr", box=box, max_iterations=40)
+    )
+    res = solver(jnp.asarray(task.x0), jnp.zeros((30, 2)), task.params, solver_params())
+    U = np.asarray(res.U)
+    assert np.all(U >= np.array([-0.5, -0.4]) - 1e-12)
+    assert np.all(U <= np.array([0.5, 0.4]) + 1e-12)
+    assert np.isclose(np.max(np.abs(U[:, 0])), 0.5)  # the bound is active
+    hist = np.asarray(res.cost_history)[: int(res.iterations) + 1]
+    assert int(res.status) == CONVERGED
+    # the thesis's step-size reduction (Table 8.1) stalls once controls saturate;
+    # the box-QP keeps improving
+    assert hist[-1] < (0.5 if box == "boxqp" else 0.95) * hist[0]
+    if box == "boxqp":  # clamped directions get no feedback
+        at_bound = np.isclose(np.abs(U[:, 0]), 0.5) & (
+            np.abs(np.asarray(res.k[:, 0])) < 1e-9
+        )
+        assert np.any(at_bound)
+        assert np.allclose(np.asarray(res.K)[at_bound, 0, :], 0.0)
+
+
+def test_no_recompilation_across_iterations_and_start_states():
+    task = unicycle(horizon=20)
+    traces = []
+
+    def counted(x0, U0, params, sp):
+        traces.append(1)
+        return solve(task.problem, SolverConfig(variant="ddp"), x0, U0, params, sp)
+
+    solver = jax.jit(counted)
+    U0, sp = jnp.zeros((20, 2)), solver_params()
+    r1 = solver(jnp.asarray(task.x0), U0, task.params, sp)
+    r2 = solver(jnp.array([0.5, -0.3, 0.2]), U0, task.params, sp)
+    sp2 = solver_params(mu_init=1e-3, tol_grad=1e-6)
+    r3 = solver(jnp.array([0.1, 0.2, -0.3]), U0, task.params, sp2)
+    assert len(traces) == 1
+    assert int(r1.iterations) > 1 and int(r2.iterations) > 1 and int(r3.iterations) > 1
+    assert not np.allclose(r1.U, r2.U)
+
+
+def test_vmap_over_start_states_matches_single_solves():
+    task = unicycle(horizon=20)
+    solver = make_solver(task.problem, SolverConfig(variant="ilqr"))
+    X0 = jnp.array([[-1.0, -1.0, 1.0], [0.5, 0.2, -0.4], [1.0, 0.0, 0.0]])
+    U0, sp = jnp.zeros((20, 2)), solver_params()
+    batch = jax.vmap(solver, in_axes=(0, None, None, None))(X0, U0, task.params, sp)
+    for i in range(3):
+        single = solver(X0[i], U0, task.params, sp)
+        np.testing.assert_allclose(batch.U[i], single.U, atol=1e-10)
+        assert int(batch.iterations[i]) == int(single.iterations)
+    assert np.all(np.asarray(batch.status) == CONVERGED)
+
+
+def test_mpc_warm_start_drives_the_unicycle_home():
+    task = unicycle(horizon=20)
+    mpc = make_mpc(task.problem, SolverConfig(variant="ilqr", max_iterations=20), 15)
+    out = mpc(jnp.asarray(task.x0), jnp.zeros((20, 2)), task.params, solver_params())
+    d = np.linalg.norm(np.asarray(out.X), axis=1)
+    assert d[-1] < 0.3 * d[0]
+    # warm starts: later re-solves need fewer iterations than the first
+    assert np.mean(np.asarray(out.iterations[5:])) < int(out.iterations[0])
+
+
+def test_settings_reject_bad_configs_before_work():
+    with pytest.raises(ValueError, match="native_fd"):
+        settings({"name": "ddp", "derivatives": "native_fd"})
+    with pytest.raises(ValueError, match="unknown variant"):
+        settings({"name": "lqg"})
+    with pytest.raises(ValueError, match="box"):
+        settings({"name": "ilqr", "box": "soft"})
+    with pytest.raises(ValueError, match="alphas"):
+        settings({"name": "ilqr", "alphas": [2.0]})
