@@ -32,12 +32,16 @@ against that density (the Feynman-Kac form 4.39), leaving
 
     S_eff(tau_i) = phi + sum_{j>=i} [q_j + (G^(c) u_bar)^T H_s^-1 G^(c) eps_j] dt,
     P_k(tau_i) = exp(-S_eff / lambda) / sum_k,                       (eq. 4.27)
-    u_L = R^-1 G^(c)T H_s^-1 G^(c) eps                               (eq. 4.28)
-    u_i <- u_bar_i + sum_k P_k(tau_i) u_L,k                          (eq. 4.26)
+    u_L = R^-1 G^(c)T H_s^-1 G^(c) (u_bar + eps)                     (eq. 4.28)
+    u_i <- sum_k P_k(tau_i) u_L,k                                    (eq. 4.26)
+
+(``G (u_bar + eps) dt`` is the sampled ``G dw``: the deviation of the path
+from the passive drift; for ``H_s = H`` and ``u_bar`` in the range of
+``R^-1 G^T`` this is ``u_bar + sum_k P eps``).
 
 (for ``u_bar = 0`` the weights are exactly Feynman-Kac's ``exp(-(phi + sum q
 dt) / lambda)``). ``S~`` itself is reported in the info. Special cases (4.4): a
-square invertible ``G^(c)`` gives ``u_L = eps`` (eq. 4.32); a state-independent
+square invertible ``G^(c)`` gives ``u_L = u_bar + eps`` (eq. 4.32); a state-independent
 ``G`` (``state_dependent_G=False``) lets the projection be computed once.
 
 Risk sensitivity (4.7 with 2.4): with disturbance matrix ``C`` (``dx += sqrt(
@@ -133,9 +137,15 @@ class PIControlInfo(NamedTuple):
 
 
 class ControlAffine(NamedTuple):
-    """The pieces of eq. 4.2-4.3 read from a Problem."""
+    """The pieces of eqs 4.2-4.3 read from a Problem.
 
-    f: object  # (x, t) -> [n]
+    ``step(x, u, t)`` is the discrete transition (Euler ``x + (f + G u) dt`` for
+    continuous problems, the problem's own step, e.g. ``mjx.step``, when
+    ``discrete``); ``G`` is the continuous-time control matrix
+    (``d step / du / dt`` for discrete problems).
+    """
+
+    step: object  # (x, u, t) -> x_next
     G: object  # (x, t) -> [n, m]
     q: object  # (x, t) -> []
     R: jax.Array  # [m, m]
@@ -143,22 +153,27 @@ class ControlAffine(NamedTuple):
 
 
 def control_affine(problem, params, x0, key, disturbance=None) -> ControlAffine:
-    """Split ``problem`` into ``f, G, q, R`` and check that the split is exact.
+    """Split ``problem`` into ``step, G, q, R`` and check that the split is exact.
 
     Raises:
         ValueError: if the dynamics are not affine in ``u`` or the cost is not
             ``q(x) + 1/2 u^T R u`` (checked at random points around ``x0``).
     """
-    if problem.discrete:
-        raise ValueError("path-integral control needs continuous dynamics (drift f)")
-    m = problem.n_control
+    m, dt = problem.n_control, problem.dt
     zero = jnp.zeros(m, jnp.asarray(x0).dtype)
 
-    def f(x, t):
-        return problem.dynamics(x, zero, t, params)
+    if problem.discrete:
+
+        def step(x, u, t):
+            return problem.dynamics(x, u, t, params)
+
+    else:
+
+        def step(x, u, t):
+            return x + dt * problem.dynamics(x, u, t, params)
 
     def G(x, t):
-        return jax.jacfwd(lambda u: problem.dynamics(x, u, t, params))(zero)
+        return jax.jacfwd(lambda u: step(x, u, t))(zero) / dt
 
     def q(x, t):
         return problem.cost(x, zero, t, params)
@@ -168,18 +183,17 @@ def control_affine(problem, params, x0, key, disturbance=None) -> ControlAffine:
     for i in range(2):
         x = x0 + 0.3 * jax.random.normal(ks[2 * i], x0.shape, x0.dtype)
         u = jax.random.normal(ks[2 * i + 1], (m,), x0.dtype)
-        lin = f(x, 0) + G(x, 0) @ u
-        err = float(jnp.max(jnp.abs(problem.dynamics(x, u, 0, params) - lin)))
+        lin = step(x, zero, 0) + dt * (G(x, 0) @ u)
+        err = float(jnp.max(jnp.abs(step(x, u, 0) - lin)))
         scale = 1.0 + float(jnp.max(jnp.abs(lin)))
         if not err <= 1e-5 * scale:
             raise ValueError(
                 f"dynamics are not control-affine (error {err:.3g}); "
                 "path-integral control needs dx = (f(x) + G(x) u) dt (eq. 4.2)"
             )
-        c_err = float(
-            jnp.abs(problem.cost(x, u, 0, params) - q(x, 0) - 0.5 * u @ R @ u)
-        )
-        if not c_err <= 1e-6 * (1.0 + abs(float(problem.cost(x, u, 0, params)))):
+        c_full = problem.cost(x, u, 0, params)
+        c_err = float(jnp.abs(c_full - q(x, 0) - 0.5 * u @ R @ u))
+        if not c_err <= 1e-6 * (1.0 + abs(float(c_full))):
             raise ValueError(
                 f"cost is not q(x) + 1/2 u^T R u (error {c_err:.3g}); eq. 4.3 required"
             )
@@ -190,38 +204,50 @@ def control_affine(problem, params, x0, key, disturbance=None) -> ControlAffine:
         C = lambda x, t: disturbance(x, zero, t, params)  # noqa: E731
     elif problem.noise is not None:
         C = lambda x, t: problem.noise(x, zero, t, params)  # noqa: E731
-    return ControlAffine(f, G, q, R, C)
+    return ControlAffine(step, G, q, R, C)
 
 
-def actuated_rows(G0: np.ndarray, tol: float = 1e-12) -> tuple[int, ...]:
-    """Indices of the directly actuated states: rows of ``G`` that are non-zero."""
-    rows = tuple(int(i) for i in np.where(np.abs(np.asarray(G0)).max(axis=1) > tol)[0])
+def actuated_rows(G0, rtol: float = 1e-9) -> tuple[int, ...]:
+    """Indices of the directly actuated states ``x^(c)`` (4.2): non-zero rows of G."""
+    g = np.abs(np.asarray(G0)).max(axis=1)
+    rows = tuple(int(i) for i in np.where(g > rtol * g.max())[0]) if g.max() > 0 else ()
     if not rows:
         raise ValueError("G is zero: nothing is actuated")
     return rows
 
 
-def _H_s(Gc, R_inv, Cc, gamma):
-    """``H_s = G^(c) R^-1 G^(c)T - C^(c) C^(c)T / gamma`` (eqs 2.118, 4.57)."""
-    H = Gc @ R_inv @ Gc.T
-    if Cc is None:
-        return H
-    return H - (Cc @ Cc.T) / gamma
+def control_covariance(G, R_inv, C, gamma):
+    """``Sigma_u`` with ``G Sigma_u G^T = H_s = G R^-1 G^T - C C^T / gamma``.
+
+    The path-integral condition (4.56) puts the noise in the control channels,
+    so the disturbance must lie in the range of ``G``: ``C = G D``, and
+    ``Sigma_u = R^-1 - D D^T / gamma`` (eqs 2.118, 4.57).
+    """
+    if C is None:
+        return R_inv
+    D = jnp.linalg.pinv(G) @ C
+    return R_inv - D @ D.T / gamma
 
 
-def check_risk_condition(problem_ca: ControlAffine, x0, params: PIControlParams, rows):
-    """Refuse settings that violate eq. 4.58: ``lambda H_s`` must be > 0."""
-    R_inv = jnp.linalg.inv(problem_ca.R)
-    Gc = problem_ca.G(x0, 0)[jnp.asarray(rows)]
-    Cc = None if problem_ca.C is None else problem_ca.C(x0, 0)[jnp.asarray(rows)]
-    Hs = _H_s(Gc, R_inv, Cc, params.gamma)
-    ev = np.linalg.eigvalsh(np.asarray(params.lam * Hs))
+def check_risk_condition(ca: ControlAffine, x0, params: PIControlParams):
+    """Refuse settings that violate eq. 4.58 (``lambda H_s > 0`` on the range of
+    G) or whose disturbance does not enter through the control channels."""
+    G = ca.G(x0, 0)
+    C = ca.C(x0, 0)
+    resid = float(jnp.max(jnp.abs(G @ (jnp.linalg.pinv(G) @ C) - C)))
+    if resid > 1e-8 * (1.0 + float(jnp.max(jnp.abs(C)))):
+        raise ValueError(
+            "the disturbance must enter through the control channels (C = G D) "
+            "for the path-integral form to hold (thesis eq. 4.56)"
+        )
+    sig = control_covariance(G, jnp.linalg.inv(ca.R), C, params.gamma)
+    ev = np.linalg.eigvalsh(np.asarray(params.lam * sig))
     if not np.all(ev > 0):
         raise ValueError(
             "risk-sensitive path-integral condition violated (thesis eq. 4.58): "
             "lambda (G R^-1 G^T - C C^T / gamma) must be positive definite, "
-            f"eigenvalues {np.round(ev, 6).tolist()}; increase gamma or the control "
-            "authority"
+            f"eigenvalues in control space {np.round(ev, 6).tolist()}; increase "
+            "gamma or the control authority"
         )
 
 
@@ -245,37 +271,39 @@ def make_pi_control(
 
     Args:
         config: static settings.
-        problem: a :class:`pijax.trajopt.Problem` with continuous dynamics.
+        problem: a :class:`pijax.trajopt.Problem` (continuous or discrete, e.g.
+            one MJX step) that is control-affine with quadratic control cost.
         params_problem: the problem's own ``params`` pytree.
         x0: a representative start state (for the checks and the partition).
-        disturbance: optional ``(x, u, t, params) -> [n, p]`` matrix ``C
-            Sigma_d^(1/2)`` of risk sensitivity; defaults to ``problem.noise``.
+        disturbance: optional ``(x, u, t, params) -> [n, p]`` disturbance matrix
+            ``C`` of risk sensitivity; defaults to ``problem.noise``.
     """
     x0 = jnp.asarray(x0, float)
     ca = control_affine(problem, params_problem, x0, jax.random.PRNGKey(0), disturbance)
     if config.risk_sensitive and ca.C is None:
         raise ValueError("risk_sensitive needs a disturbance matrix (problem.noise)")
     rows = actuated_rows(np.asarray(ca.G(x0, 0)))
-    idx = jnp.asarray(rows)
-    c = len(rows)
     T, m, dt = problem.horizon, problem.n_control, problem.dt
     R_inv = jnp.linalg.inv(ca.R)
-    square = c == m  # 4.4: u_L = eps when G^(c) is square and invertible
     risk = config.risk_sensitive
+    # 4.4: a square invertible G^(c) with noise in the control channels gives
+    # u_L = eps (eq. 4.32) - no projection to compute.
+    square = len(rows) == m and not risk
 
     def pieces(x, t, gamma):
-        """Projection ``W`` (eps = W z), local-control map and ``H_s``."""
-        Gc = ca.G(x, t)[idx]
-        Cc = ca.C(x, t)[idx] if risk else None
-        Hs = _H_s(Gc, R_inv, Cc, gamma)
-        H0 = Gc @ R_inv @ Gc.T
-        # eps in the range of R^-1 G^(c)T, with G^(c) eps ~ N(0, lambda H_s / dt)
-        W = R_inv @ Gc.T @ jnp.linalg.solve(H0, jnp.linalg.cholesky(Hs))
-        Hs_inv = jnp.linalg.inv(Hs)
-        local = R_inv @ Gc.T @ Hs_inv @ Gc  # eq. 4.28: u_L = local @ eps
-        if square and not risk:
+        """Sampling factor ``L``, weight matrix ``A = G^T H_s^+ G`` (control
+        space), local-control map (eq. 4.28) and ``log |lambda Sigma_u|``."""
+        G = ca.G(x, t)
+        sig = control_covariance(G, R_inv, ca.C(x, t) if risk else None, gamma)
+        L = jnp.linalg.cholesky(sig)
+        if square:
+            A = jnp.linalg.inv(sig)
             local = jnp.eye(m, dtype=x.dtype)  # eq. 4.32
-        return Gc, W, Hs, Hs_inv, local
+        else:
+            A = G.T @ jnp.linalg.pinv(G @ sig @ G.T) @ G
+            local = R_inv @ A  # R^-1 G^T H_s^+ G, eq. 4.28
+        sign, logdet = jnp.linalg.slogdet(sig)
+        return L, A, local, logdet, sign
 
     def sample_path(x_init, U_bar, z, lam, gamma):
         """One sampled trajectory: per-step cost pieces and local controls."""
@@ -283,22 +311,23 @@ def make_pi_control(
 
         def step(x, inp):
             t, u_bar, z_t = inp
-            Gc, W, Hs, Hs_inv, local = (
+            L, A, local, logdet, sign = (
                 const if const is not None else pieces(x, t, gamma)
             )
-            eps = jnp.sqrt(lam / dt) * (W @ z_t)
-            ge, gu = Gc @ eps, Gc @ u_bar
-            sign, logdet = jnp.linalg.slogdet(lam * Hs)
+            eps = jnp.sqrt(lam / dt) * (L @ z_t)  # G eps ~ N(0, lambda H_s / dt)
+            q = ca.q(x, t)
             # Table 4.1 running terms of S~ for the path driven by u_bar + eps:
-            tilde = (ca.q(x, t) + 0.5 * (gu + ge) @ Hs_inv @ (gu + ge)) * dt
-            tilde = tilde + 0.5 * lam * logdet  # eq. 4.25
-            # minus lambda log(proposal density): the kinetic and log-det terms
-            # of eps cancel, leaving q + (G u_bar)^T H_s^-1 G eps (+ a term that
-            # is the same for every sample, dropped)
-            eff = (ca.q(x, t) + gu @ Hs_inv @ ge) * dt
+            # kinetic |x'^(c) - f^(c)|^2_{H_s^-1} = (u_bar + eps)^T A (u_bar + eps)
+            v = u_bar + eps
+            tilde = (q + 0.5 * v @ A @ v) * dt + 0.5 * lam * (m * jnp.log(lam) + logdet)
+            # minus lambda log(sampling density): the kinetic and log-det terms
+            # of eps cancel, leaving q + u_bar^T A eps (+ a sample-independent
+            # term, dropped). For u_bar = 0 this is Feynman-Kac (4.39).
+            eff = (q + u_bar @ A @ eps) * dt
             bad = (sign <= 0).astype(jnp.int32)
-            x_next = x + (ca.f(x, t) + ca.G(x, t) @ (u_bar + eps)) * dt
-            return x_next, (eff, tilde, local @ eps, bad)
+            # eq. 4.28 with G dw = G (u_bar + eps) dt, the deviation from the
+            # passive drift: u_L = R^-1 G^T H_s^+ G (u_bar + eps)
+            return ca.step(x, v, t), (eff, tilde, local @ v, bad)
 
         ts = jnp.arange(T)
         xT, (eff, tilde, u_loc, bad) = jax.lax.scan(step, x_init, (ts, U_bar, z))
@@ -320,26 +349,24 @@ def make_pi_control(
     def update(state: PIControlState, x_init, params: PIControlParams, U_sample=None):
         """One iteration; ``U_sample`` (passive mode) is the sampling nominal."""
         key, sub = jax.random.split(state.key)
-        z = jax.random.normal(sub, (config.n_samples, T, c), x_init.dtype)
+        z = jax.random.normal(sub, (config.n_samples, T, m), x_init.dtype)
         nominal = state.U if U_sample is None else U_sample
         run, s_tilde, phi, u_loc, bad = jax.vmap(
             lambda zk: sample_path(x_init, nominal, zk, params.lam, params.gamma)
         )(z)
         to_go = jnp.flip(jnp.cumsum(jnp.flip(run, 1), 1), 1) + phi[:, None]  # [K, T]
-        valid = jnp.all(jnp.isfinite(to_go), axis=1) & jnp.all(
-            jnp.isfinite(u_loc), (1, 2)
-        )
+        valid = jnp.all(jnp.isfinite(to_go), axis=1)
+        valid = valid & jnp.all(jnp.isfinite(u_loc), axis=(1, 2))
         S = jnp.where(valid[:, None], to_go, jnp.inf)
         s_min = jnp.min(S, axis=0, keepdims=True)
         w = jnp.where(valid[:, None], jnp.exp(-(S - s_min) / params.lam), 0.0)
         P = w / jnp.maximum(jnp.sum(w, axis=0, keepdims=True), 1e-300)  # eq. 4.27
         u_loc = jnp.where(valid[:, None, None], u_loc, 0.0)
-        du = jnp.einsum("kt,ktm->tm", P, u_loc)  # eq. 4.26
-        U_new = nominal + du
+        U_new = jnp.einsum("kt,ktm->tm", P, u_loc)  # eq. 4.26
+        n_valid = jnp.maximum(valid.sum(), 1)
         info = PIControlInfo(
             cost=deterministic_cost(x_init, U_new),
-            path_cost=jnp.sum(jnp.where(valid, s_tilde, 0.0))
-            / jnp.maximum(valid.sum(), 1),
+            path_cost=jnp.sum(jnp.where(valid, s_tilde, 0.0)) / n_valid,
             nan_samples=jnp.sum(~valid).astype(jnp.int32),
             ess=1.0 / jnp.sum(P[:, 0] ** 2),
             risk_violations=jnp.sum(bad).astype(jnp.int32),
@@ -350,52 +377,51 @@ def make_pi_control(
         """``iterations`` updates from ``U0`` via ``lax.scan``; returns
         ``(state, info stacked over iterations)``. In passive mode every
         iteration re-estimates from samples of the diffusion around ``U0``
-        (Table 4.1), so iterations only average out sampling error."""
+        (Table 4.1), so iterations only add samples (the controls are the
+        running average of the per-iteration estimates)."""
         state = init(key, U0)
-        sample_nominal = state.U if config.mode == "passive" else None
+        if config.mode == "iterative":
+            return jax.lax.scan(
+                lambda s, _: update(s, x_init, params), state, None, length=iterations
+            )
 
-        def body(s, _):
-            return update(s, x_init, params, sample_nominal)
+        def body(carry, _):
+            s, mean = carry
+            s_new, info = update(s._replace(U=U0), x_init, params, U0)
+            n = s_new.iteration.astype(mean.dtype)
+            mean = mean + (s_new.U - mean) / n
+            return (s_new._replace(U=mean), mean), info
 
-        return jax.lax.scan(body, state, None, length=iterations)
+        (s, _), info = jax.lax.scan(body, (state, state.U), None, length=iterations)
+        return s, info
 
-    def mpc(
-        key,
-        x_init,
-        U0,
-        params: PIControlParams,
-        n_steps: int,
-        iterations: int,
-        noise_std=0.0,
-    ):
+    def mpc(key, x_init, U0, params: PIControlParams, n_steps: int, iterations: int):
         """Receding horizon: re-plan ``iterations`` updates per step from the
         current state, apply the first control, shift the plan (warm start).
 
         Returns:
             ``X: [n_steps + 1, n]``, ``U: [n_steps, m]`` applied controls.
         """
+        x_init = jnp.asarray(x_init, float)
         state = init(key, U0)
 
-        def body(carry, _):
+        def body(carry, t):
             s, x = carry
             s, _ = jax.lax.scan(
                 lambda s_, __: update(s_, x, params), s, None, length=iterations
             )
             u = s.U[0]
-            k, sub = jax.random.split(s.key)
-            w = noise_std * jnp.sqrt(dt) * jax.random.normal(sub, (m,), x.dtype)
-            x_next = x + (ca.f(x, 0) + ca.G(x, 0) @ (u + w / dt)) * dt
+            x_next = ca.step(x, u, t)
             shifted = jnp.concatenate([s.U[1:], s.U[-1:]], axis=0)
-            return (PIControlState(shifted, k, s.iteration), x_next), (x_next, u)
+            return (s._replace(U=shifted), x_next), (x_next, u)
 
-        _, (X, U) = jax.lax.scan(
-            body, (state, jnp.asarray(x_init, float)), None, length=n_steps
-        )
-        return jnp.concatenate([jnp.asarray(x_init, float)[None], X]), U
+        _, (X, U) = jax.lax.scan(body, (state, x_init), jnp.arange(n_steps))
+        return jnp.concatenate([x_init[None], X]), U
 
     def check(params: PIControlParams, x_init=x0):
         """Refuse, before any work, settings that violate eq. 4.58."""
+        pi_control_params(float(params.lam), float(params.gamma))
         if risk:
-            check_risk_condition(ca, jnp.asarray(x_init, float), params, rows)
+            check_risk_condition(ca, jnp.asarray(x_init, float), params)
 
     return PIController(config, init, update, solve, mpc, check, rows)
