@@ -28,12 +28,15 @@ class AlgoEntry:
         validate: optional ``(algo_cfg: dict) -> None`` run before the task is
             built, raising ``ValueError`` for impossible settings (so bad input
             fails before any JAX work at all).
+        run: optional ``(cfg, out_dir) -> metrics`` replacing the family's
+            default runner (e.g. ``pi_control`` on trajopt tasks).
     """
 
     kind: str
     build: Callable[[dict, Any], tuple[Any, Any]]
     doc: str
     validate: Callable[[dict], None] | None = None
+    run: Callable[[Any, Any], dict] | None = None
 
 
 def _pi2_settings(cfg: dict):
@@ -80,6 +83,33 @@ ALGORITHMS: dict[str, AlgoEntry] = {
     "ddp": _trajopt_entry("DDP, thesis eq. 2.92"),
     "sddp": _trajopt_entry("stochastic DDP, thesis eq. 2.89"),
 }
+
+
+def _pi_control_run(cfg, out_dir):
+    from experiments import pi_control
+
+    return pi_control.run(cfg, out_dir)
+
+
+def _build_pi_control(cfg: dict, task):
+    from experiments import pi_control
+
+    return pi_control.build(cfg, task)
+
+
+def _validate_pi_control(cfg: dict) -> None:
+    from experiments import pi_control
+
+    pi_control.settings(cfg)
+
+
+ALGORITHMS["pi_control"] = AlgoEntry(
+    "trajopt",
+    _build_pi_control,
+    "path-integral control, thesis Table 4.1 / 4.6 / 4.7",
+    validate=_validate_pi_control,
+    run=_pi_control_run,
+)
 
 
 # --- policy-gradient baselines (thesis chapter 5) and PoWER -----------------

@@ -96,8 +96,10 @@ def run(cfg: DictConfig, built=None) -> dict:
         )
         return metrics
     from experiments import trajopt
+    from experiments.registry import get_algorithm
 
-    return trajopt.run(cfg, out_dir)
+    custom = get_algorithm(plain["algo"]["name"]).run
+    return (custom or trajopt.run)(cfg, out_dir)
 
 
 @hydra.main(version_base=None, config_path="../configs", config_name="config")

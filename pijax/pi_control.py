@@ -44,6 +44,11 @@ dt) / lambda)``). ``S~`` itself is reported in the info. Special cases (4.4): a
 square invertible ``G^(c)`` gives ``u_L = u_bar + eps`` (eq. 4.32); a state-independent
 ``G`` (``state_dependent_G=False``) lets the projection be computed once.
 
+Box-bounded controls (``problem.lower/upper``): the sampled control is clipped
+before it is applied, and the clipped deviation is what enters the weights and
+the local controls, so the new controls (a convex combination of applied ones
+when ``u_L = u_bar + eps``) stay inside the box.
+
 Risk sensitivity (4.7 with 2.4): with disturbance matrix ``C`` (``dx += sqrt(
 eps/gamma) C L dw``, ``Sigma_d = L L^T``) and risk parameter ``gamma``, the
 quadratic term of the HJB becomes ``M = G R^-1 G^T - C Sigma_d C^T / gamma``
@@ -92,20 +97,34 @@ class PIControlConfig:
 
 
 class PIControlParams(NamedTuple):
-    """Sweepable numbers: temperature ``lam`` (lambda R^-1 = Sigma_eps) and the
-    risk parameter ``gamma`` (``inf``: risk neutral)."""
+    """Sweepable numbers.
+
+    Attributes:
+        lam: temperature ``lambda`` (``lambda R^-1 = Sigma_eps`` sets the noise).
+        gamma: risk parameter (``inf``: risk neutral).
+        h: if > 0, weight with ``exp(-h (S - min S) / (max S - min S))`` per
+            time step instead of ``exp(-S / lambda)`` - the automatic choice
+            of the temperature of eq. 6.27 (PI2), which keeps the weights from
+            collapsing onto one sample when cost differences dwarf lambda;
+            ``lambda`` then only sets the exploration noise. 0: exact 4.27.
+    """
 
     lam: jax.Array
     gamma: jax.Array = jnp.asarray(jnp.inf)
+    h: jax.Array = jnp.asarray(0.0)
 
 
-def pi_control_params(lam, gamma=float("inf")) -> PIControlParams:
+def pi_control_params(lam, gamma=float("inf"), h=0.0) -> PIControlParams:
     """Validated :class:`PIControlParams` (NumPy checks: nothing is compiled)."""
     if not (np.isfinite(lam) and lam > 0):
         raise ValueError(f"lambda must be finite and > 0, got {lam}")
     if not gamma > 0:
         raise ValueError(f"gamma must be > 0 (inf for risk neutral), got {gamma}")
-    return PIControlParams(jnp.asarray(lam, float), jnp.asarray(gamma, float))
+    if not (np.isfinite(h) and h >= 0):
+        raise ValueError(f"h must be finite and >= 0, got {h}")
+    return PIControlParams(
+        jnp.asarray(lam, float), jnp.asarray(gamma, float), jnp.asarray(h, float)
+    )
 
 
 class PIControlState(NamedTuple):
@@ -285,6 +304,7 @@ def make_pi_control(
     rows = actuated_rows(np.asarray(ca.G(x0, 0)))
     T, m, dt = problem.horizon, problem.n_control, problem.dt
     R_inv = jnp.linalg.inv(ca.R)
+    lower, upper = problem.bounds(x0.dtype)
     risk = config.risk_sensitive
     # 4.4: a square invertible G^(c) with noise in the control channels gives
     # u_L = eps (eq. 4.32) - no projection to compute.
@@ -315,10 +335,13 @@ def make_pi_control(
                 const if const is not None else pieces(x, t, gamma)
             )
             eps = jnp.sqrt(lam / dt) * (L @ z_t)  # G eps ~ N(0, lambda H_s / dt)
+            v = u_bar + eps
+            if problem.bounded:  # box controls: the applied control is clipped
+                v = jnp.clip(v, lower, upper)
+                eps = v - u_bar
             q = ca.q(x, t)
             # Table 4.1 running terms of S~ for the path driven by u_bar + eps:
             # kinetic |x'^(c) - f^(c)|^2_{H_s^-1} = (u_bar + eps)^T A (u_bar + eps)
-            v = u_bar + eps
             tilde = (q + 0.5 * v @ A @ v) * dt + 0.5 * lam * (m * jnp.log(lam) + logdet)
             # minus lambda log(sampling density): the kinetic and log-det terms
             # of eps cancel, leaving q + u_bar^T A eps (+ a sample-independent
@@ -359,7 +382,12 @@ def make_pi_control(
         valid = valid & jnp.all(jnp.isfinite(u_loc), axis=(1, 2))
         S = jnp.where(valid[:, None], to_go, jnp.inf)
         s_min = jnp.min(S, axis=0, keepdims=True)
-        w = jnp.where(valid[:, None], jnp.exp(-(S - s_min) / params.lam), 0.0)
+        s_max = jnp.max(jnp.where(valid[:, None], S, -jnp.inf), axis=0, keepdims=True)
+        span = jnp.where(s_max > s_min, s_max - s_min, 1.0)
+        expo = jnp.where(
+            params.h > 0, params.h * (S - s_min) / span, (S - s_min) / params.lam
+        )
+        w = jnp.where(valid[:, None], jnp.exp(-expo), 0.0)
         P = w / jnp.maximum(jnp.sum(w, axis=0, keepdims=True), 1e-300)  # eq. 4.27
         u_loc = jnp.where(valid[:, None, None], u_loc, 0.0)
         U_new = jnp.einsum("kt,ktm->tm", P, u_loc)  # eq. 4.26
@@ -420,7 +448,7 @@ def make_pi_control(
 
     def check(params: PIControlParams, x_init=x0):
         """Refuse, before any work, settings that violate eq. 4.58."""
-        pi_control_params(float(params.lam), float(params.gamma))
+        pi_control_params(float(params.lam), float(params.gamma), float(params.h))
         if risk:
             check_risk_condition(ca, jnp.asarray(x_init, float), params)
 

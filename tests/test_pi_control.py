@@ -43,7 +43,7 @@ def riccati_first_control(A, G, Q, R, Qf, x0, M=None):
     return -np.linalg.inv(R) @ G.T @ P @ np.asarray(x0)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _solver(problem, K, mode, risk, iterations):
     cfg = pc.PIControlConfig(
         n_samples=K, mode=mode, state_dependent_G=False, risk_sensitive=risk
@@ -195,3 +195,36 @@ def test_nan_samples_get_zero_weight_and_are_counted():
     )
     assert 0 < int(info.nan_samples[0]) < 64
     assert bool(jnp.all(jnp.isfinite(st.U)))
+
+
+def test_runner_solves_a_pendulum_with_pi_control(tmp_path):
+    import pathlib
+
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from experiments import pi_control as runner
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    with initialize_config_dir(version_base=None, config_dir=str(root / "configs")):
+        cfg = compose(
+            "config",
+            overrides=[
+                "task=pendulum",
+                "task.horizon=30",
+                "algo=pi_control",
+                "algo.samples=32",
+                "algo.iterations=3",
+            ],
+        )
+    cfg = OmegaConf.to_container(cfg, resolve=True)
+    assert cfg["algo"]["lam"] == 0.001  # the tuned value for this task
+    m = runner.run(cfg, tmp_path)
+    assert m["rollouts"] == 96 and np.isfinite(m["final_cost"])
+    assert m["cost_history"][-1] <= m["cost_history"][0] * 1.5
+    assert (tmp_path / "metrics.json").exists() and (
+        tmp_path / "trajectories.png"
+    ).exists()
+    bad = dict(cfg["algo"], lam=-1.0)
+    with pytest.raises(ValueError, match="lambda"):
+        runner.settings(bad)

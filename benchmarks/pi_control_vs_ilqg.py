@@ -1,0 +1,159 @@
+"""Path-integral control (thesis ch. 4) against iLQG on the same MJX problems.
+
+1. Pendulum and cart-pole swing-up from the same start: final cost, rollouts
+   used (iLQG: one forward pass per line-search step size per iteration) and
+   wall time, for ``pi_control`` (iterative, 4.6) and ``ilqg`` (Table 8.1),
+   with the configs in ``configs/``.
+2. Passive-dynamics sampling (Table 4.1) against iterative sampling (4.6) on
+   the pendulum: cost after the same number of rollouts.
+3. Risk sensitivity (4.7): the first control of a 1-D LQ problem against the
+   risk-sensitive Riccati answer as gamma varies, and the refusal of a gamma
+   that violates eq. 4.58.
+
+Usage: ``python benchmarks/pi_control_vs_ilqg.py [--samples 1024] [--iterations 100]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+import time
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+from hydra import compose, initialize_config_dir  # noqa: E402
+from omegaconf import OmegaConf  # noqa: E402
+
+import pijax  # noqa: F401  (XLA flags)
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import envs  # noqa: E402
+from experiments import pi_control as pic_runner  # noqa: E402
+from experiments import trajopt as trajopt_runner  # noqa: E402
+from pijax import pi_control as pc  # noqa: E402
+from pijax.trajopt.problem import Problem, rollout  # noqa: E402
+
+
+def _cfg(overrides):
+    with initialize_config_dir(version_base=None, config_dir=str(ROOT / "configs")):
+        return OmegaConf.to_container(
+            compose("config", overrides=overrides), resolve=True
+        )
+
+
+def timed(fn, *args):
+    jax.block_until_ready(fn(*args))  # compile
+    t = time.perf_counter()
+    out = jax.block_until_ready(fn(*args))
+    return out, time.perf_counter() - t
+
+
+def compare(task_name, samples, iterations):
+    cfg = _cfg([f"task={task_name}", "algo=ilqg"])
+    task = envs.make_task(task_name, **cfg["task"])
+    x0, U0 = jnp.asarray(task.x0, float), task.initial_controls(jnp.result_type(float))
+    solver, sp = trajopt_runner.build(cfg["algo"], task)
+    res, t_ilqg = timed(solver, x0, U0, task.params, sp)
+    n_alpha = len(cfg["algo"]["alphas"])
+    it = int(res.iterations)
+    print(
+        f"{task_name:9s} ilqg      : cost {float(res.cost):10.4f}  terminal error "
+        f"{task.terminal_error(np.asarray(res.X)):.4f}  iterations {it:4d}  rollouts "
+        f"{it * n_alpha:7d}  wall {t_ilqg:7.2f} s"
+    )
+    pcfg = _cfg([f"task={task_name}", "algo=pi_control", f"algo.samples={samples}"])
+    ctl, params = pic_runner.build(pcfg["algo"], task)
+    solve = jax.jit(lambda k: ctl.solve(k, x0, U0, params, iterations))
+    (state, info), t_pi = timed(solve, jax.random.PRNGKey(0))
+    X = np.asarray(rollout(task.problem, x0, state.U, task.params))
+    print(
+        f"{task_name:9s} pi_control: cost {float(info.cost[-1]):10.4f}  terminal error "
+        f"{task.terminal_error(X):.4f}  iterations {iterations:4d}  rollouts "
+        f"{iterations * samples:7d}  wall {t_pi:7.2f} s  (lambda {float(params.lam)})"
+    )
+    cost_ratio = float(info.cost[-1]) / float(res.cost)
+    rollout_ratio = iterations * samples / max(it * n_alpha, 1)
+    print(
+        f"{task_name:9s} ratio pi_control / ilqg: cost {cost_ratio:.2f}x, "
+        f"wall {t_pi / t_ilqg:.2f}x, rollouts {rollout_ratio:.0f}x"
+    )
+
+
+def passive_vs_iterative(samples, iterations):
+    cfg = _cfg(["task=pendulum", "algo=pi_control"])
+    task = envs.make_task("pendulum", **cfg["task"])
+    x0, U0 = jnp.asarray(task.x0, float), task.initial_controls(jnp.result_type(float))
+    for mode in ("passive", "iterative"):
+        acfg = dict(cfg["algo"], mode=mode, samples=samples)
+        ctl, params = pic_runner.build(acfg, task)
+        solve = jax.jit(lambda k, c=ctl, p=params: c.solve(k, x0, U0, p, iterations))
+        (_, info), wall = timed(solve, jax.random.PRNGKey(0))
+        c = np.asarray(info.cost)
+        marks = [0, iterations // 10, iterations // 2, iterations - 1]
+        used = [(m + 1) * samples for m in marks]
+        print(
+            f"pendulum {mode:9s}: cost after {used} rollouts "
+            f"= {np.round(c[marks], 2).tolist()}  ({wall:.2f} s)"
+        )
+
+
+def risk_sensitivity(samples):
+    A, G, Q, R, Qf, c, dt, T = 0.5, 1.0, 1.0, 1.0, 1.0, 0.6, 0.02, 50
+    prob = Problem(
+        dynamics=lambda x, u, t, p: A * x + G * u,
+        cost=lambda x, u, t, p: 0.5 * Q * x @ x + 0.5 * R * u @ u,
+        terminal_cost=lambda x, p: 0.5 * Qf * x @ x,
+        n_state=1,
+        n_control=1,
+        horizon=T,
+        dt=dt,
+        noise=lambda x, u, t, p: jnp.array([[c]]),
+    )
+    cfg = pc.PIControlConfig(
+        n_samples=samples, state_dependent_G=False, risk_sensitive=True
+    )
+    ctl = pc.make_pi_control(cfg, prob, None, jnp.ones(1))
+    for gamma in (1e12, 4.0, 1.0, 0.5, 0.4):
+        M = G * G / R - c * c / gamma  # eq. 2.118
+        p = Qf
+        h = dt / 50
+        for _ in range(T * 50):  # -p' = Q + 2 A p - M p^2 (RK4)
+            f = lambda v, M=M: Q + 2 * A * v - M * v * v
+            k1 = f(p)
+            k2 = f(p + h * k1 / 2)
+            k3 = f(p + h * k2 / 2)
+            k4 = f(p + h * k3)
+            p += h * (k1 + 2 * k2 + 2 * k3 + k4) / 6
+        params = pc.pi_control_params(0.1, gamma)
+        try:
+            ctl.check(params)
+        except ValueError as e:
+            print(f"gamma {gamma:8.3g}: refused before any work: {str(e)[:90]}...")
+            continue
+        st, _ = jax.jit(
+            lambda k, p_=params: ctl.solve(k, jnp.ones(1), jnp.zeros((T, 1)), p_, 8)
+        )(jax.random.PRNGKey(0))
+        u_pi = float(st.U[0, 0])
+        print(
+            f"gamma {gamma:8.3g}: M = {M:.3f}  u*(x0) path integral {u_pi:8.4f}"
+            f"  risk-sensitive Riccati {-G * p / R:8.4f}"
+        )
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--samples", type=int, default=1024)
+    ap.add_argument("--iterations", type=int, default=100)
+    args = ap.parse_args()
+    for name in ("pendulum", "cartpole"):
+        compare(name, args.samples, args.iterations)
+    passive_vs_iterative(args.samples, args.iterations)
+    risk_sensitivity(16384)
+
+
+if __name__ == "__main__":
+    main()
