@@ -73,6 +73,27 @@ TASKS.update(
 )
 
 
+def _finger(factory_name: str):
+    def make(**kw):
+        from envs import finger  # MuJoCo / MJX only when a finger task is built
+
+        return getattr(finger, factory_name)(**kw)
+
+    return make
+
+
+TASKS.update(
+    {
+        "finger_flex": TaskEntry(
+            "trajopt", _finger("finger_flex"), "tendon-driven finger flexing, 8.4.1"
+        ),
+        "finger_tap": TaskEntry(
+            "trajopt", _finger("finger_tap"), "tendon-driven finger tapping, 8.4.2"
+        ),
+    }
+)
+
+
 def _arm(name: str):
     def make(**kw):
         from envs import arms  # MuJoCo / MJX only when an arm task is built

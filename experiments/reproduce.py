@@ -109,7 +109,7 @@ def run_algorithm(task, learner, params, runs: int, updates: int, seed: int):
         jax.jit(go)(keys, theta0, params)
     )
     wall = time.perf_counter() - t0
-    curve = np.concatenate([np.asarray(initial)[:, None], np.asarray(costs).T], axis=1)
+    curve = np.concatenate([np.asarray(initial)[:, None], np.asarray(costs)], axis=1)
     return RunResult(
         curve=curve,
         rollouts=np.arange(updates + 1) * learner.n_new_rollouts,
@@ -142,7 +142,13 @@ def rollouts_to_threshold(res: RunResult, threshold: float) -> float:
     return float(res.rollouts[hit[0]]) if hit.size else float("inf")
 
 
+def _diverged(r: RunResult) -> bool:
+    """A run set whose final cost is non-finite or above its initial cost."""
+    return not np.all(np.isfinite(r.final)) or r.final.mean() > r.curve[:, 0].mean()
+
+
 def _curves(results: dict[str, RunResult]) -> dict[str, dict]:
+    """Learning curves to plot; diverged algorithms are left out (and listed)."""
     return {
         LABELS[a]: {
             "rollouts": r.rollouts,
@@ -150,11 +156,57 @@ def _curves(results: dict[str, RunResult]) -> dict[str, dict]:
             "std": r.curve.std(0),
         }
         for a, r in results.items()
+        if not _diverged(r)
     }
 
 
+def _plot_curves(path, results: dict[str, RunResult], title: str) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    plots.learning_curves(ax, _curves(results), title)
+    ax.set_yscale("log")
+    plots.save_figure(fig, path)
+
+
+def _diverged_lines(results: dict[str, RunResult]) -> list[str]:
+    return [
+        f"- {LABELS[a]} diverged (final cost {r.final.mean():.3g}); not plotted."
+        for a, r in results.items()
+        if _diverged(r)
+    ]
+
+
 def _fmt(m: float, s: float) -> str:
-    return f"{m:.4g} ± {s:.2g}" if np.isfinite(m) else "diverged"
+    if not np.isfinite(m):
+        return "diverged"
+    if abs(m) >= 100 and np.isfinite(s):
+        return f"{m:.0f} ± {s:.0f}"
+    return f"{m:.3g} ± {s:.2g}"
+
+
+def quadratic_optimum(task) -> tuple[float, np.ndarray]:
+    """Exact minimum of a noiseless cost that is quadratic in ``theta`` (1-DOF DMPs).
+
+    One Newton step from the min-jerk fit; returns ``(cost, theta)``. Used to
+    show how far the learners are from the best achievable cost.
+    """
+    f = lambda th: noiseless_cost(task, th)
+    th0 = jnp.asarray(task.theta_min_jerk)
+    H = jax.hessian(f)(th0).reshape(th0.size, th0.size)
+    g = jax.grad(f)(th0).reshape(-1)
+    th = (th0.reshape(-1) - jnp.linalg.solve(H, g)).reshape(th0.shape)
+    return float(f(th)), np.asarray(th)
+
+
+def _optimum_line(task) -> str:
+    cost, theta = quadratic_optimum(task)
+    y = task.describe(jnp.asarray(theta))["y"][:, 0]
+    idx = int(round(task.info["via_time"] / task.spec.dt))
+    return (
+        f"Best achievable noiseless cost (exact optimum of the quadratic cost): "
+        f"{cost:.5g}, with y(300 ms) = {y[idx]:.3f} (G = {task.info['via']})."
+    )
 
 
 def _final_table(results: dict[str, RunResult], pi2_final: float) -> list[str]:
@@ -212,9 +264,7 @@ def fig6_1(out, runs=10, updates=1000, seed=0, algos=("pi2",) + GRADIENT) -> dic
     plots.plot_dmp_trajectories(
         out / "fig6_1ab.png", described, "reach_1dof after learning"
     )
-    plots.plot_learning_curve(
-        out / "fig6_1c.png", _curves(results), "reach_1dof, 15 roll-outs"
-    )
+    _plot_curves(out / "fig6_1c.png", results, "reach_1dof, 15 roll-outs")
 
     results2, omitted = {}, {}
     for a in algos:
@@ -225,9 +275,7 @@ def fig6_1(out, runs=10, updates=1000, seed=0, algos=("pi2",) + GRADIENT) -> dic
         except ValueError as e:  # eNAC refuses fewer than B + 1 rollouts
             omitted[a] = str(e)
             print(f"  {a} left out of Fig. 6.1d: {e}", flush=True)
-    plots.plot_learning_curve(
-        out / "fig6_1d.png", _curves(results2), "reach_1dof, 2 roll-outs"
-    )
+    _plot_curves(out / "fig6_1d.png", results2, "reach_1dof, 2 roll-outs")
     wall = time.perf_counter() - t0
     lines = [
         "# Fig. 6.1: 1-DOF reach (thesis 6.4.1, eq. 6.28)",
@@ -235,6 +283,9 @@ def fig6_1(out, runs=10, updates=1000, seed=0, algos=("pi2",) + GRADIENT) -> dic
         f"{runs} runs x {updates} updates, seed {seed}; total wall time {wall:.0f} s.",
         "",
         "![a,b](fig6_1ab.png) ![c](fig6_1c.png) ![d](fig6_1d.png)",
+        "",
+        f"Best achievable noiseless cost (exact optimum of the quadratic cost): "
+        f"{quadratic_optimum(task)[0]:.5g}.",
         "",
         "## (c) 15 roll-outs per update",
         "",
@@ -245,6 +296,7 @@ def fig6_1(out, runs=10, updates=1000, seed=0, algos=("pi2",) + GRADIENT) -> dic
         *_final_table(results2, results2["pi2"].final.mean()),
         "",
         *[f"- {LABELS[a]} left out: {msg}" for a, msg in omitted.items()],
+        *_diverged_lines(results2),
         "",
         "## Settings (tuned values from configs/algo)",
         "",
@@ -268,7 +320,7 @@ def fig6_2(
     for a, r in results.items():
         described[LABELS[a]] = task.describe(jnp.asarray(r.theta[0]))
     plots.plot_dmp_trajectories(out / "fig6_2a.png", described, "viapoint_1dof")
-    plots.plot_learning_curve(out / "fig6_2b.png", _curves(results), "viapoint_1dof")
+    _plot_curves(out / "fig6_2b.png", results, "viapoint_1dof")
     wall = time.perf_counter() - t0
     lines = [
         "# Fig. 6.2: 1-DOF via-point (thesis 6.4.2, eq. 6.29)",
@@ -276,6 +328,8 @@ def fig6_2(
         f"{runs} runs x {updates} updates, seed {seed}; total wall time {wall:.0f} s.",
         "",
         "![a](fig6_2a.png) ![b](fig6_2b.png)",
+        "",
+        _optimum_line(task),
         "",
         *_final_table(results, results["pi2"].final.mean()),
         "",
@@ -301,28 +355,32 @@ def fig6_3(
     out = pathlib.Path(out) / "fig6_3"
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    fig, axes = plt.subplots(len(dofs), 2, figsize=(11, 4.2 * len(dofs)), squeeze=False)
     by_dof, sections = {}, []
-    for row, d in enumerate(dofs):
+    for d in dofs:
         results, task = {}, None
         for a in algos:
             task, results[a] = run_named("viapoint_ndof", a, runs, updates, seed, dof=d)
         by_dof[d] = results
-        plots.learning_curves(axes[row, 0], _curves(results), f"{d} DOF")
+        fig, (ax_c, ax_p) = plt.subplots(1, 2, figsize=(11, 4.2))
+        plots.learning_curves(ax_c, _curves(results), f"{d} DOF")
+        ax_c.set_yscale("log")
         described = {"initial": task.describe(jnp.asarray(results["pi2"].theta0[0]))}
         for a, r in results.items():
             described[LABELS[a]] = task.describe(jnp.asarray(r.theta[0]))
-        plots.planar_arm_paths(axes[row, 1], described, strobe=LABELS["pi2"])
-        axes[row, 1].set_title(f"{d} DOF end-effector paths")
+        plots.planar_arm_paths(ax_p, described, strobe=LABELS["pi2"])
+        ax_p.set_title(f"{d} DOF end-effector paths (run 0)")
+        plots.save_figure(fig, out / f"fig6_3_{d}dof.png")
         sections += [
             f"## {d} DOF",
             "",
+            f"![{d} DOF](fig6_3_{d}dof.png)",
+            "",
             *_final_table(results, results["pi2"].final.mean()),
             "",
+            *_diverged_lines(results),
             *_settings_lines("viapoint_ndof", algos, dof=d),
             "",
         ]
-    plots.save_figure(fig, out / "fig6_3.png")
     wall = time.perf_counter() - t0
 
     header = "| algorithm | " + " | ".join(f"{d} DOF (pijax)" for d in dofs)
@@ -352,8 +410,6 @@ def fig6_3(
         "# Fig. 6.3 and table: multi-DOF via-point (thesis 6.4.3, eqs 6.30-6.33)",
         "",
         f"{runs} runs x {updates} updates, seed {seed}; total wall time {wall:.0f} s.",
-        "",
-        "![fig 6.3](fig6_3.png)",
         "",
         "## Final cost, mean ± std over runs",
         "",

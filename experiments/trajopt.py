@@ -178,6 +178,8 @@ def run(cfg, out_dir) -> dict:
             "terminal_state": X[-1].tolist(),
             "goal": task.goal.tolist(),
             "max_abs_control": float(np.max(np.abs(np.asarray(res.U)))),
+            # task-specific numbers (e.g. the finger's), when the task has them
+            **(task.metrics(res) if hasattr(task, "metrics") else {}),
         },
         "config": plain,
     }

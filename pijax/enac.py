@@ -11,6 +11,14 @@ so an update needs at least ``P + 1`` rollouts: :func:`make_enac` refuses
 fewer before any work (the thesis's reason for 15 rollouts with 10 basis
 functions, 6.4.1).
 
+The summed score of pijax's parameter-space exploration is linear in the
+perturbation (``delta theta / sigma^2`` for held noise, ``N`` times that for
+``per_step``), so this regression is the finite-difference regression of
+:mod:`pijax.fd` with rescaled columns: ``w = sigma^2 / n * grad_FD`` exactly
+(``n = 1`` or ``N``). eNAC with learning rate ``lr`` takes FD's steps with
+``lr sigma^2 / n``; the thesis's eNAC column differs from its other columns,
+which suggests a different score (e.g. the action-space one of eq. 5.9).
+
 Example:
     >>> learner = make_enac(PGConfig(n_rollouts=15), task)
 """

@@ -153,6 +153,18 @@ def test_enac_direction_is_the_fisher_preconditioned_gradient(per_block):
     assert cos(w, g) < 0.95
 
 
+@pytest.mark.parametrize("per_block", [True, False])
+@pytest.mark.parametrize("mode", ["active_basis", "per_step"])
+def test_enac_is_fd_with_rescaled_columns(mode, per_block):
+    """The summed score is linear in the perturbation: w = sigma^2 / n * g_FD."""
+    batch = jax.tree.map(lambda a: a[0], draw_batches(mode, 40, 1, seed=3))
+    ctx = make_ctx(mode, per_block)
+    n = N if mode == "per_step" else 1
+    np.testing.assert_allclose(
+        enac_direction(batch, ctx), SIGMA**2 / n * fd_gradient(batch, ctx), rtol=1e-6
+    )
+
+
 def _with_invalid(batch: Batch, bad: np.ndarray) -> Batch:
     """Mark rollouts ``bad`` invalid the way :func:`make_batch` does."""
     valid = batch.valid & ~jnp.asarray(bad)

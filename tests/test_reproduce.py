@@ -26,9 +26,10 @@ def test_fig6_3_table_lists_thesis_numbers_beside_ours(tmp_path):
     text = (tmp_path / "fig6_3" / "summary.md").read_text()
     assert "98000 ± 5000" in text and "128000 ± 2000" in text
     got = res["by_dof"][2]["gpomdp"].final
-    assert f"{got.mean():.4g}" in text
+    assert reproduce._fmt(got.mean(), got.std()) in text
     rows = reproduce.speedup_figure(tmp_path, {"t": res["by_dof"][2]})
     assert (tmp_path / "rollouts_to_threshold.png").exists() and len(rows) == 3
+    assert (tmp_path / "fig6_3" / "fig6_3_2dof.png").stat().st_size < 200_000
 
 
 def test_rollouts_to_threshold():

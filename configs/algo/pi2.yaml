@@ -7,9 +7,11 @@ noise_mode: active_basis  # noise on the most active basis function (6.4)
 h: 10.0                 # eq. 6.27
 decay: ${oc.select:algo.tuned.${task.name}.decay,1.0}  # noise annealing sigma * decay^n
 tuned:
-  reach_1dof: {noise: 0.1}
-  viapoint_1dof: {noise: 0.1}
-  viapoint_ndof: {noise: 0.1}
+  # kinematic tasks: python -m experiments.reproduce tune (final-cost criterion);
+  # one noise for every viapoint_ndof DOF count (best at 10 and 50 DOF).
+  reach_1dof: {noise: 0.01}
+  viapoint_1dof: {noise: 0.3}
+  viapoint_ndof: {noise: 0.03}
   # arm tasks (envs/arms.py): noise per block, [DMP blocks x J, gain blocks x J];
   # thesis 6.6: 4 noisy rollouts per update; 6.7.1: 5 new + 5 reused, gamma 0.99
   arm3_waypoints: {noise: [0.1, 0.1, 0.1, 1.0, 1.0, 1.0], rollouts: 4}

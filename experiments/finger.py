@@ -1,0 +1,403 @@
+"""Reproduce thesis Figs 8.1-8.19: the tendon-driven index finger under iLQG.
+
+Usage::
+
+    python -m experiments.finger                      # both tasks, both models
+    python -m experiments.finger --tasks finger_flex --models A --no-compare
+
+Each case is built as the runner builds it (Hydra config ``task=<task>
+algo=ilqg task.moment_arms=<A|B>``, float64) and solved by iLQG with the
+box-QP on the non-negative tendon commands, with ``--derivatives`` (default
+``native_fd``, the CPU path; ``--compare`` also solves with the other of
+``native_fd`` / ``autodiff`` through ``mjx.step`` and reports both). Writes into
+``--out``, per task and model: ``<task>_<model>_postures.png`` (Figs 8.1 / 8.6
+/ 8.12 / 8.16), ``_excursions.png`` (8.2 / 8.7 / 8.13 / 8.17),
+``_tensions.png`` (all seven, extensors and flexors: 8.3-8.4 / 8.8-8.10 /
+8.14 / 8.18), ``_torques.png`` (8.5 / 8.11 / 8.15 / 8.19); per task
+``<task>_closed_loop.png`` (terminal-error distributions of 100 noisy
+rollouts, closed vs open loop); ``metrics.json`` and ``README.md`` (the
+comparison of the two models).
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+import time
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+import pijax  # noqa: F401, E402  (XLA flags before any JAX computation)
+
+TASK_NAMES = ("finger_flex", "finger_tap")
+MODELS = ("A", "B")
+MODEL_LABEL = {"A": "model A (An et al. 1983)", "B": "model B (Valero-Cuevas 1998)"}
+
+
+def compose(task_name: str, overrides=()) -> dict:
+    """The runner's resolved config for ``task=<task_name> algo=ilqg``."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+
+    from experiments.run import _plain
+
+    conf = pathlib.Path(__file__).resolve().parents[1] / "configs"
+    with initialize_config_dir(version_base=None, config_dir=str(conf)):
+        cfg = hydra_compose(
+            "config", overrides=[f"task={task_name}", "algo=ilqg", *overrides]
+        )
+    return _plain(cfg)
+
+
+def solve_case(task_name: str, model: str, derivatives: str):
+    """Solve one case: ``(task, result, info)`` with timings from a second solve."""
+    import envs
+    from experiments import trajopt
+
+    cfg = compose(
+        task_name, [f"task.moment_arms={model}", f"algo.derivatives={derivatives}"]
+    )
+    task = envs.make_task(task_name, **cfg["task"])
+    solver, sp = trajopt.build(cfg["algo"], task)
+    x0 = jnp.asarray(task.x0, jnp.float64)
+    U0 = task.initial_controls(jnp.float64)
+    t0 = time.perf_counter()
+    res = jax.block_until_ready(solver(x0, U0, task.params, sp))
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    res = jax.block_until_ready(solver(x0, U0, task.params, sp))
+    wall = time.perf_counter() - t0
+    from pijax.trajopt import STATUS_NAMES
+
+    it = int(res.iterations)
+    info = {
+        "derivatives": derivatives,
+        "iterations": it,
+        "status": STATUS_NAMES[int(res.status)],
+        "cost": float(res.cost),
+        "solve_s": wall,
+        "compile_and_first_solve_s": first,
+        "time_per_iteration_s": wall / max(it, 1),
+        **task.metrics(res),
+    }
+    return task, res, info
+
+
+# ----------------------------------------------------------------------------
+# Figures
+
+
+def _points(task, X) -> np.ndarray:
+    """Joint and tip positions in the thesis's plane ``[T+1, 4, 2]`` (m).
+
+    As in thesis Figs 8.1 / 8.12: the extended finger points along -x and
+    flexion turns counter-clockwise, so the proximal link's absolute angle is
+    ``pi + q_MCP`` (the tapping task's printed first angle).
+    """
+    from envs.finger import LENGTHS
+
+    phi = np.pi + np.cumsum(np.asarray(X)[:, :3], axis=1)
+    seg = np.stack([np.cos(phi), np.sin(phi)], axis=-1) * np.asarray(LENGTHS)[:, None]
+    pts = np.cumsum(seg, axis=1)
+    return np.concatenate([np.zeros_like(pts[:, :1]), pts], axis=1)
+
+
+def plot_postures(path, task, X, title) -> None:
+    from experiments.plots import plt, save_figure
+
+    P = _points(task, X)
+    fig, ax = plt.subplots(figsize=(5, 4))
+    frames = np.linspace(0, len(P) - 1, 9).astype(int)
+    cmap = plt.get_cmap("viridis")
+    for i, f in enumerate(frames):
+        c = cmap(i / (len(frames) - 1))
+        ax.plot(P[f, :, 0], P[f, :, 1], "o-", color=c, lw=2, ms=3)
+    goal = _points(task, task.goal[None])[0]
+    ax.plot(goal[:, 0], goal[:, 1], "k--", lw=1, label="target")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"Postures: {title}\n(dark: start, yellow: {len(P) - 1} steps)")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(True, alpha=0.3)
+    save_figure(fig, path)
+
+
+def _time(task, n):
+    return np.arange(n) * task.problem.dt
+
+
+def plot_excursions(path, task, X, title) -> None:
+    from envs.finger import TENDONS
+    from experiments.plots import plt, save_figure
+
+    E = 1e3 * task.excursions(X)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for i, t in enumerate(TENDONS):
+        ax.plot(_time(task, len(E)), E[:, i], label=t, ls="-" if i < 4 else "--")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("tendon excursion [mm] (< 0: shortens)")
+    ax.set_title(f"Tendon excursions: {title}")
+    ax.legend(ncol=4, fontsize=8)
+    ax.grid(True, alpha=0.3)
+    save_figure(fig, path)
+
+
+def plot_tensions(path, task, X, title) -> None:
+    from envs.finger import EXTENSORS, FLEXORS, TENDONS
+    from experiments.plots import plt, save_figure
+
+    F = task.tensions(X)
+    t = _time(task, len(F))
+    fig, axes = plt.subplots(3, 1, figsize=(6, 8), sharex=True)
+    groups = (("all seven tendons", TENDONS), ("extensors", EXTENSORS))
+    groups += (("flexors", FLEXORS),)
+    for ax, (label, names) in zip(axes, groups, strict=True):
+        for name in names:
+            i = TENDONS.index(name)
+            ax.plot(t, F[:, i], label=name, color=f"C{i}")
+        ax.set_ylabel("tension [N]")
+        ax.set_title(f"{label}", fontsize=9)
+        ax.legend(ncol=4, fontsize=8)
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title(f"Tension profiles: {title}\nall seven tendons", fontsize=9)
+    axes[-1].set_xlabel("time [s]")
+    save_figure(fig, path)
+
+
+def plot_torques(path, task, X, title) -> None:
+    from envs.finger import JOINTS
+    from experiments.plots import plt, save_figure
+
+    T = 1e3 * task.torques(X)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for j, name in enumerate(JOINTS):
+        ax.plot(_time(task, len(T)), T[:, j], label=name)
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("joint torque M F [N mm] (> 0: flexion)")
+    ax.set_title(f"Torques: {title}")
+    ax.legend()
+    ax.grid(True, alpha=0.3)
+    save_figure(fig, path)
+
+
+def plot_closed_loop(path, studies: dict, task_name: str) -> None:
+    from experiments.plots import plt, save_figure
+
+    fig, axes = plt.subplots(1, len(studies), figsize=(5 * len(studies), 3.6))
+    axes = np.atleast_1d(axes)
+    for ax, (model, st) in zip(axes, studies.items(), strict=True):
+        hi = max(st["open_loop"]["errors"].max(), st["closed_loop"]["errors"].max())
+        bins = np.geomspace(1e-5, max(hi, 1e-4) * 1.05, 30)
+        for mode, c in (("open_loop", "C3"), ("closed_loop", "C0")):
+            e = st[mode]["errors"]
+            label = f"{mode.replace('_', ' ')} (mean {e.mean():.3g} rad)"
+            ax.hist(e, bins=bins, alpha=0.6, color=c, label=label)
+        ax.set_xscale("log")
+        ax.set_xlabel("terminal posture error |q_T - q*| [rad]")
+        ax.set_ylabel("rollouts")
+        ax.set_title(f"{task_name}, {MODEL_LABEL[model]}", fontsize=9)
+        ax.legend(fontsize=8)
+    save_figure(fig, path)
+
+
+# ----------------------------------------------------------------------------
+# Comparison
+
+
+def _direction(mm: float, tol: float = 0.05) -> str:
+    if mm < -tol:
+        return "shortens"
+    if mm > tol:
+        return "lengthens"
+    return "~0"
+
+
+def comparison_markdown(
+    cases: dict, studies: dict, compare: dict, wall: float, rollouts: int = 100
+) -> str:
+    """The Markdown report of every case (see the module docstring)."""
+    from envs.finger import JOINTS, TENDONS
+
+    lines = [
+        "# Index finger (thesis ch. 8): iLQG on two moment-arm models",
+        "",
+        "Generated by `python -m experiments.finger` "
+        f"(wall time {wall:.0f} s, CPU, float64). Model: `envs/finger.py` "
+        "(MJX, 3 hinges with joint limits, 7 fixed tendons, eq. 8.10 tension "
+        "dynamics, tau = 0.04 s, dt = 5 ms, joint damping 0.005 N m s/rad, no "
+        "gravity). Cost: terminal posture (w_T = 1000) and velocity (w_v = 1) plus "
+        "1/2 |u|^2 on the normalised commands u = F / F_max in [0, 1]; iLQG with "
+        "box-QP, multiplicative motor noise s = 0.1.",
+        "",
+    ]
+    for task_name in cases:
+        lines += [f"## {task_name}", ""]
+        lines += [
+            "| model | derivatives | iterations | status | time / iteration [ms] | "
+            "MCP err [rad] | PIP err [rad] | DIP err [rad] | min control |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for model, (_, _, info) in cases[task_name].items():
+            rows = [info] + ([compare[task_name][model]] if compare else [])
+            for r in rows:
+                e = r["joint_errors_rad"]
+                lines.append(
+                    f"| {model} | {r['derivatives']} | {r['iterations']} | "
+                    f"{r['status']} | {1e3 * r['time_per_iteration_s']:.1f} | "
+                    + " | ".join(f"{e[j]:+.2e}" for j in JOINTS)
+                    + f" | {r['min_control']:.3g} |"
+                )
+        lines += ["", "Peak tension [N] (time [ms]) and excursion at the end [mm]:", ""]
+        lines += [
+            "| tendon | "
+            + " | ".join(
+                f"{m}: peak [N] @ ms | {m}: excursion [mm]" for m in cases[task_name]
+            )
+            + " |",
+            "|---|" + "---|---|" * len(cases[task_name]),
+        ]
+        for t in TENDONS:
+            cells = []
+            for _, _, info in cases[task_name].values():
+                p, pt = info["peak_tension_N"][t], info["peak_tension_time_s"][t]
+                x = info["final_excursion_mm"][t]
+                cells += [f"{p:.3g} @ {1e3 * pt:.0f}", f"{x:+.2f} ({_direction(x)})"]
+            lines.append(f"| {t} | " + " | ".join(cells) + " |")
+        lines += ["", "Observations checked:", ""]
+        for model, (_, _, info) in cases[task_name].items():
+            x = info["final_excursion_mm"]
+            flex_short = x["FDP"] < 0 and x["FDS"] < 0
+            ext_long = x["EI"] > 0 and x["EC"] > 0
+            lines.append(
+                f"- {MODEL_LABEL[model]}: FDP and FDS shorten: **{flex_short}**; "
+                f"EI and EC lengthen: **{ext_long}**; LUM / RI / UI: "
+                + ", ".join(_direction(x[t]) for t in ("LUM", "RI", "UI"))
+                + "."
+            )
+        if len(cases[task_name]) == 2:
+            (_, _, a), (_, _, b) = cases[task_name].values()
+            pa = np.array([a["peak_tension_N"][t] for t in TENDONS])
+            pb = np.array([b["peak_tension_N"][t] for t in TENDONS])
+            rank_a = [TENDONS[i] for i in np.argsort(-pa)]
+            rank_b = [TENDONS[i] for i in np.argsort(-pb)]
+            cos = float(pa @ pb / (np.linalg.norm(pa) * np.linalg.norm(pb)))
+            lines.append(
+                "- Recruitment (tendons by peak tension): A "
+                + " > ".join(rank_a[:4])
+                + "; B "
+                + " > ".join(rank_b[:4])
+                + f"; cosine similarity of the peak-tension vectors {cos:.2f}; "
+                f"the models recruit differently: **{rank_a[:3] != rank_b[:3]}** "
+                "(top three differ)."
+            )
+        lines += [
+            "",
+            f"Closed loop (u* + K (x - x*)) vs open loop (u*), {rollouts} noisy ",
+        ]
+        lines[-1] += "rollouts, terminal posture error [rad]:"
+        lines += [
+            "",
+            "| model | mode | mean | std | median | p95 | max | "
+            "MCP / PIP / DIP rms | min control |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for model, st in studies[task_name].items():
+            for mode in ("closed_loop", "open_loop"):
+                s = st[mode]
+                rms = " / ".join(f"{v:.2e}" for v in s["joint_rms"])
+                lines.append(
+                    f"| {model} | {mode.replace('_', ' ')} | {s['mean']:.2e} | "
+                    f"{s['std']:.2e} | {s['median']:.2e} | {s['p95']:.2e} | "
+                    f"{s['max']:.2e} | {rms} | {s['min_control']:.3g} |"
+                )
+        lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default="results/finger")
+    ap.add_argument("--tasks", nargs="+", default=list(TASK_NAMES))
+    ap.add_argument("--models", nargs="+", default=list(MODELS))
+    ap.add_argument(
+        "--derivatives", default="native_fd", choices=("native_fd", "autodiff")
+    )
+    ap.add_argument("--compare", action=argparse.BooleanOptionalAction, default=True)
+    ap.add_argument("--rollouts", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+
+    from envs.finger import closed_loop_study
+    from experiments.io import write_json
+
+    jax.config.update("jax_enable_x64", True)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    other = "autodiff" if args.derivatives == "native_fd" else "native_fd"
+    t_start = time.perf_counter()
+    cases, studies, compare = {}, {}, {}
+    for task_name in args.tasks:
+        cases[task_name], studies[task_name], compare[task_name] = {}, {}, {}
+        for model in args.models:
+            task, res, info = solve_case(task_name, model, args.derivatives)
+            print(
+                f"{task_name} / {model} / {args.derivatives}: {info['iterations']} it "
+                f"({info['status']}), {1e3 * info['time_per_iteration_s']:.1f} ms/it, "
+                f"errors {info['joint_errors_rad']}",
+                flush=True,
+            )
+            cases[task_name][model] = (task, res, info)
+            title = f"{task_name}, {MODEL_LABEL[model]}"
+            stem = out / f"{task_name}_{model}"
+            plot_postures(f"{stem}_postures.png", task, res.X, title)
+            plot_excursions(f"{stem}_excursions.png", task, res.X, title)
+            plot_tensions(f"{stem}_tensions.png", task, res.X, title)
+            plot_torques(f"{stem}_torques.png", task, res.X, title)
+            key = jax.random.PRNGKey(args.seed)
+            studies[task_name][model] = closed_loop_study(task, res, key, args.rollouts)
+            if args.compare:
+                _, _, info2 = solve_case(task_name, model, other)
+                compare[task_name][model] = info2
+                print(
+                    f"  {other}: {info2['iterations']} it ({info2['status']}), "
+                    f"{1e3 * info2['time_per_iteration_s']:.1f} ms/it, "
+                    f"errors {info2['joint_errors_rad']}",
+                    flush=True,
+                )
+        plot_closed_loop(
+            out / f"{task_name}_closed_loop.png", studies[task_name], task_name
+        )
+    wall = time.perf_counter() - t_start
+    metrics = {
+        task_name: {
+            model: {
+                **info,
+                "second_provider": compare[task_name].get(model),
+                "closed_loop": {
+                    mode: {k: v for k, v in s.items() if k != "errors"}
+                    | {"joint_rms": np.asarray(s["joint_rms"]).tolist()}
+                    for mode, s in studies[task_name][model].items()
+                },
+            }
+            for model, (_, _, info) in cases[task_name].items()
+        }
+        for task_name in cases
+    }
+    metrics["wall_time_s"] = wall
+    write_json(out / "metrics.json", metrics)
+    md = comparison_markdown(
+        cases, studies, compare if args.compare else {}, wall, args.rollouts
+    )
+    (out / "README.md").write_text(md)
+    print(f"wrote {out} in {wall:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

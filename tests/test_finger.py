@@ -1,0 +1,228 @@
+"""The tendon-driven index finger (thesis ch. 8): model, signs, providers, iLQG."""
+
+import json
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+import envs
+from envs import finger
+from experiments import trajopt
+from pijax.trajopt import (
+    Expansion,
+    SolverConfig,
+    linearize,
+    make_solver,
+    solver_params,
+    step,
+)
+
+
+def _native_forward(model, q, act=None, qd=None):
+    d = mujoco.MjData(model)
+    d.qpos[:] = q
+    if qd is not None:
+        d.qvel[:] = qd
+    if act is not None:
+        d.act[:] = act
+    mujoco.mj_forward(model, d)
+    return d
+
+
+def test_asset_is_the_generated_model_a():
+    assert (finger.ASSETS / "finger.xml").read_text() == finger.finger_xml()
+    m = mujoco.MjModel.from_xml_path(str(finger.ASSETS / "finger.xml"))
+    assert (m.nq, m.nv, m.na, m.nu, m.ntendon) == (3, 3, 7, 7, 7)
+    np.testing.assert_allclose(m.body_mass[2:], finger.MASSES)
+    np.testing.assert_allclose(m.opt.gravity, 0.0)
+    assert np.all(m.actuator_dyntype == mujoco.mjtDyn.mjDYN_FILTER)
+    np.testing.assert_allclose(m.actuator_dynprm[:, 0], finger.TAU)
+    np.testing.assert_allclose(m.actuator_ctrlrange, [[0.0, 1.0]] * 7)
+    g = finger.load_finger(gravity=True)
+    np.testing.assert_allclose(g.opt.gravity, [0, 0, -9.81])
+    assert not g.actuator_ctrllimited.any()  # the solver enforces the box
+    assert finger.load_finger(joint_limits=False).jnt_limited.sum() == 0
+
+
+@pytest.mark.parametrize("spec", ["A", "B", "custom"])
+def test_moment_arm_options_reach_the_tendons(spec):
+    mm = np.arange(21, dtype=float).reshape(3, 7) - 10.0 if spec == "custom" else None
+    mm = finger.MOMENT_ARMS_MM.get(spec, mm)
+    task = finger.finger_flex(moment_arms=mm.tolist() if spec == "custom" else spec)
+    M = np.asarray(mm) * 1e-3
+    np.testing.assert_allclose(task.moment_arms, M)
+    m = task.mj_model
+    # the tendon Jacobian is the fixed tendons' coefficients: minus the moment arms
+    d = _native_forward(m, [0.2, 0.3, 0.1])
+    J = np.zeros((m.ntendon, m.nv))
+    if d.ten_J.size == J.size:  # dense (MuJoCo 3)
+        J[:] = d.ten_J.reshape(J.shape)
+    else:  # sparse, structure in the model (MuJoCo 4)
+        mujoco.mju_sparse2dense(
+            J, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind
+        )
+    np.testing.assert_allclose(J, -M.T, atol=1e-12)
+    if spec != "custom":
+        np.testing.assert_allclose(-m.actuator_gainprm[:, 0], finger.MAX_FORCES[spec])
+
+
+def test_bad_settings_are_rejected_before_compiling():
+    with pytest.raises(ValueError, match="valid: A, B"):
+        envs.make_task("finger_flex", moment_arms="C")
+    with pytest.raises(ValueError, match="3x7"):
+        finger.finger_tap(moment_arms=[[1.0] * 7] * 2)
+    with pytest.raises(ValueError, match="at least one joint"):
+        finger.finger_tap(moment_arms=[[0.0] + [1.0] * 6] * 3)
+    with pytest.raises(ValueError, match="flex, tap"):
+        finger.finger("wave")
+    with pytest.raises(ValueError, match="bad settings"):
+        envs.make_task("finger_flex", stiffness=1.0)
+
+
+@pytest.mark.parametrize("spec", ["A", "B"])
+def test_sign_conventions_torques_and_excursions(spec):
+    task = finger.finger_flex(moment_arms=spec, joint_limits=False)
+    m, M = task.mj_model, task.moment_arms
+    idx = {t: i for i, t in enumerate(finger.TENDONS)}
+    q = np.array([0.3, 0.4, 0.2])
+    for name in finger.FLEXORS + finger.EXTENSORS:
+        act = np.zeros(7)
+        act[idx[name]] = 0.5
+        d = _native_forward(m, q, act)
+        crossed = M[:, idx[name]] != 0
+        torque = d.qfrc_actuator[crossed]
+        assert np.all(torque > 0 if name in finger.FLEXORS else torque < 0), name
+        # pulled alone from rest it does positive work: its tendon shortens
+        # (the joints themselves may counter-rotate through inertial coupling)
+        d.ctrl[:] = act
+        L_start = d.ten_length[idx[name]]
+        for _ in range(20):
+            mujoco.mj_step(m, d)
+        assert d.ten_length[idx[name]] < L_start - 1e-6, name
+    # torques equal M F for the tensions MuJoCo reports (F = -actuator_force >= 0)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        act = rng.uniform(0.0, 1.0, 7)
+        d = _native_forward(m, rng.uniform(0.0, 1.0, 3), act)
+        F = -d.actuator_force
+        assert np.all(F >= 0)
+        np.testing.assert_allclose(F, task.tensions(np.r_[np.zeros(6), act]))
+        np.testing.assert_allclose(d.qfrc_actuator, M @ F, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(task.torques(np.r_[np.zeros(6), act]), M @ F)
+    # tendon length changes equal the moment arms times the joint-angle changes
+    q0, q1 = rng.uniform(0.0, 1.0, 3), rng.uniform(0.0, 1.0, 3)
+    dL = _native_forward(m, q1).ten_length - _native_forward(m, q0).ten_length
+    np.testing.assert_allclose(dL, -M.T @ (q1 - q0), atol=1e-12)
+    X = np.zeros((2, 13))
+    X[0, :3], X[1, :3] = q0, q1
+    np.testing.assert_allclose(task.excursions(X)[-1], dL, atol=1e-12)
+    # flexing a joint shortens the flexors that cross it and lengthens EI / EC
+    flexed = task.excursions(np.array([[0.0] * 13, [0.0, 0.5] + [0.0] * 11]))[-1]
+    assert np.all(flexed[:2] < 0) and np.all(flexed[2:4] > 0)
+
+
+def test_mjx_step_and_providers_with_tendon_activations():
+    task = finger.finger_flex(moment_arms="B", duration=0.01)  # T = 2
+    problem, params, m = task.problem, task.params, task.mj_model
+    rng = np.random.default_rng(1)
+    # inside the joint ranges (MCP, PIP, DIP) and off the limits
+    X = np.concatenate(
+        [
+            rng.uniform(0.2, 1.0, (3, 3)),
+            rng.normal(size=(3, 3)),
+            rng.uniform(0, 1, (3, 7)),
+        ],
+        axis=1,
+    )
+    U = rng.uniform(0.0, 1.0, (2, 7))
+    d = mujoco.MjData(m)
+    d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = X[0, :3], X[0, 3:6], X[0, 6:], U[0]
+    mujoco.mj_step(m, d)
+    x_next = jax.jit(lambda x, u: step(problem, x, u, 0, params))(X[0], U[0])
+    np.testing.assert_allclose(x_next, np.r_[d.qpos, d.qvel, d.act], atol=1e-12)
+    # the derivatives: without joint limits (MJX's constraint solver triples the
+    # jacfwd compile time; the states above are inside the ranges anyway)
+    task = finger.finger_flex(moment_arms="B", duration=0.01, joint_limits=False)
+    problem, params = task.problem, task.params
+    e = Expansion(1, 1)
+    X, U = jnp.asarray(X), jnp.asarray(U)
+    a = jax.jit(lambda X, U: linearize(problem, X, U, params, e, "mjx_autodiff", 2))(
+        X, U
+    )
+    b = linearize(problem, X, U, params, e, "native_fd")
+    np.testing.assert_allclose(a.fx, b.fx, atol=1e-5)
+    np.testing.assert_allclose(a.fu, b.fu, atol=1e-5)
+    # eq. 8.10 by Euler: act_next = act + dt / tau (u - act)
+    r = problem.dt / finger.TAU
+    np.testing.assert_allclose(
+        a.fu[:, 6:], r * np.eye(7)[None].repeat(2, 0), atol=1e-12
+    )
+    np.testing.assert_allclose(a.fx[:, 6:, 6:], (1 - r) * np.eye(7)[None].repeat(2, 0))
+    # motor-noise columns sit on the activations only and scale with u
+    assert a.c.shape == (2, 13, 7) and np.all(np.asarray(a.c)[:, :6] == 0)
+    np.testing.assert_allclose(
+        np.diagonal(a.c[:, 6:], axis1=1, axis2=2), r * params["s"] * U, rtol=1e-12
+    )
+
+
+def test_runner_flexes_with_nonnegative_controls_and_feedback_helps(tmp_path):
+    cfg = {
+        "task": {"name": "finger_flex", "updates": 1, "moment_arms": "A"},
+        "algo": {"name": "ilqg", "derivatives": "native_fd", "box": "boxqp"},
+        "x64": True,
+    }
+    cfg["task"]["duration"] = 0.15
+    cfg["algo"]["max_iterations"] = 40
+    metrics = trajopt.run(cfg, tmp_path)
+    tm = metrics["task_metrics"]
+    assert tm["terminal_state_error"] < 0.02, tm["joint_errors_rad"]
+    assert tm["min_control"] >= 0.0
+    assert metrics["cost_history"][-1] < 1e-2 * metrics["cost_history"][0]
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert saved["task_metrics"]["moment_arms"] == "A"
+    # flexors shorten, extensors lengthen while flexing (thesis Figs 8.2 / 8.7)
+    exc = tm["final_excursion_mm"]
+    assert exc["FDP"] < 0 and exc["FDS"] < 0 and exc["EI"] > 0 and exc["EC"] > 0
+
+    task = envs.make_task("finger_flex", name="finger_flex", duration=0.15)
+    res = np.load(tmp_path / "result.npz")
+    sol = type("Sol", (), {k: jnp.asarray(res[k]) for k in ("X", "U", "K")})
+    study = finger.closed_loop_study(task, sol, jax.random.PRNGKey(0), n=16)
+    closed, open_ = study["closed_loop"], study["open_loop"]
+    assert closed["errors"].shape == (16,)
+    assert closed["min_control"] >= 0.0 and open_["min_control"] >= 0.0
+    assert closed["mean"] < open_["mean"]
+
+
+def test_thesis_step_size_reduction_keeps_controls_nonnegative():
+    task = finger.finger_tap(moment_arms="B", duration=0.05, joint_limits=False)
+    cfg = SolverConfig(
+        variant="ilqg", derivatives="native_fd", box="clamp_step", max_iterations=8
+    )
+    solver = make_solver(task.problem, cfg)
+    x0 = jnp.asarray(task.x0)
+    U0 = jnp.full((task.problem.horizon, 7), 0.05)
+    res = solver(x0, U0, task.params, solver_params())
+    hist = np.asarray(res.cost_history)[: int(res.iterations) + 1]
+    assert float(res.U.min()) >= 0.0 and float(res.U.max()) <= 1.0
+    assert int(res.iterations) >= 1 and hist[-1] < hist[0]
+
+
+def test_stick_figure_is_mujocos_kinematics_in_the_thesis_frame():
+    from experiments.finger import _points
+
+    task = finger.finger_tap()
+    m = task.mj_model
+    q = np.array([0.4, 0.9, 0.3])
+    d = _native_forward(m, q)
+    P = _points(task, np.r_[q, np.zeros(10)][None])[0]
+    joints = [d.xpos[m.body(b).id] for b in ("proximal", "middle", "distal")]
+    # thesis frame: extended finger along -x, flexion counter-clockwise
+    np.testing.assert_allclose(P[:3], [[-p[0], p[2]] for p in joints], atol=1e-12)
+    assert np.linalg.norm(P[3] - P[2]) == pytest.approx(finger.LENGTHS[2])
+    # the tapping start's proximal link points at the printed first angle 5 pi / 6
+    P0 = _points(task, task.x0[None])[0]
+    assert np.arctan2(P0[1, 1], P0[1, 0]) == pytest.approx(5 * np.pi / 6)
