@@ -321,6 +321,12 @@ def fig6_2(
         described[LABELS[a]] = task.describe(jnp.asarray(r.theta[0]))
     plots.plot_dmp_trajectories(out / "fig6_2a.png", described, "viapoint_1dof")
     _plot_curves(out / "fig6_2b.png", results, "viapoint_1dof")
+    # ablation: the same tuned numbers with unbiased (constant) exploration
+    ablation = {}
+    for a in [a for a in algos if a in ("pi2", "reinforce", "gpomdp")]:
+        _, ablation[a] = run_named(
+            "viapoint_1dof", a, runs, updates, seed, {"noise_mode": "constant"}
+        )
     wall = time.perf_counter() - t0
     lines = [
         "# Fig. 6.2: 1-DOF via-point (thesis 6.4.2, eq. 6.29)",
@@ -332,6 +338,24 @@ def fig6_2(
         _optimum_line(task),
         "",
         *_final_table(results, results["pi2"].final.mean()),
+        "",
+        "## Ablation: `noise_mode=constant` (same tuned numbers)",
+        "",
+        "Noise on the most active basis function only (`active_basis`) hides",
+        "from the likelihood-ratio estimators the part of the gradient where a",
+        "basis is not the most active one (see `pijax/policy_gradient.py`), in",
+        "particular most of the `5000 theta^T theta` per-step parameter cost: the",
+        "learners converge to a point that passes through G but is not the",
+        "optimum of the noiseless cost. With one draw held over the whole",
+        "movement (`constant`) the gradient estimators are unbiased:",
+        "",
+        "| algorithm | final cost, constant noise | final cost, active_basis |",
+        "|---|---|---|",
+        *[
+            f"| {LABELS[a]} | {_fmt(r.final.mean(), r.final.std())} | "
+            f"{_fmt(results[a].final.mean(), results[a].final.std())} |"
+            for a, r in ablation.items()
+        ],
         "",
         "## Settings",
         "",

@@ -144,7 +144,13 @@ def test_registry_and_pi2_config_pick_the_thesis_settings():
     assert (algo["rollouts"], algo["reuse"], algo["decay"]) == (5, 5, 0.99)
     assert len(algo["noise"]) == 14
     assert (kin_cfg["algo"]["rollouts"], kin_cfg["algo"]["reuse"]) == (15, 0)
-    assert kin_cfg["algo"]["decay"] == 1.0 and kin_cfg["algo"]["noise"] == 0.1
+    import pathlib
+
+    from omegaconf import OmegaConf
+
+    pi2_yaml = pathlib.Path(__file__).resolve().parents[1] / "configs/algo/pi2.yaml"
+    tuned = OmegaConf.load(pi2_yaml).tuned.reach_1dof.noise
+    assert kin_cfg["algo"]["decay"] == 1.0 and kin_cfg["algo"]["noise"] == tuned
     task = envs.make_task("door", **door_cfg["task"])
     assert task.spec.n_dof == 14 and task.spec.n_steps == 1000
     np.testing.assert_allclose(task.init_gains, [30, 30, 15, 15, 5, 5, 5])
