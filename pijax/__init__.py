@@ -7,6 +7,8 @@ the user set ``XLA_FLAGS`` (see :mod:`pijax._xla`).
 from pijax import (
     _xla,  # noqa: F401  (first: sets XLA_FLAGS before JAX's backend starts)
     dmp,
+    pi_control,
+    trajopt,
 )
 from pijax.dmp import (
     DMPConfig,
@@ -16,7 +18,10 @@ from pijax.dmp import (
     min_jerk,
 )
 from pijax.dmp_task import DMPTask
+from pijax.enac import make_enac
 from pijax.exploration import NOISE_MODES, make_sampler, sample_eps
+from pijax.fd import make_fd
+from pijax.gpomdp import make_gpomdp
 from pijax.learner import (
     Batch,
     Learner,
@@ -36,6 +41,15 @@ from pijax.pi2 import (
     pi2_params,
     pi2_weights,
 )
+from pijax.pi_control import (
+    PIControlConfig,
+    PIControlParams,
+    make_pi_control,
+    pi_control_params,
+)
+from pijax.policy_gradient import PGConfig, PGParams, pg_params
+from pijax.power import PoWERConfig, PoWERParams, make_power, power_params
+from pijax.reinforce import make_reinforce
 from pijax.task import (
     EpisodicTask,
     RolloutResult,
@@ -44,6 +58,16 @@ from pijax.task import (
     control_cost,
     noiseless_cost,
     trajectory_cost,
+)
+from pijax.trajopt import (  # noqa: E402
+    Problem,
+    SolverConfig,
+    SolverParams,
+    TrajOptResult,
+    make_mpc,
+    make_solver,
+    solve,
+    solver_params,
 )
 
 __version__ = "0.1.0"
@@ -78,6 +102,33 @@ __all__ = [
     "pi2_delta",
     "pi2_params",
     "pi2_weights",
+    # policy-gradient baselines (thesis ch. 5) and PoWER
+    "PGConfig",
+    "PGParams",
+    "pg_params",
+    "make_fd",
+    "make_reinforce",
+    "make_gpomdp",
+    "make_enac",
+    "PoWERConfig",
+    "PoWERParams",
+    "power_params",
+    "make_power",
+    # model-based: the DDP family (pijax.trajopt) and path-integral control
+    "trajopt",
+    "Problem",
+    "SolverConfig",
+    "SolverParams",
+    "TrajOptResult",
+    "solver_params",
+    "make_solver",
+    "solve",
+    "make_mpc",
+    "pi_control",
+    "PIControlConfig",
+    "PIControlParams",
+    "pi_control_params",
+    "make_pi_control",
     # the task interface
     "EpisodicTask",
     "RolloutResult",

@@ -83,3 +83,13 @@ def test_readme_library_example_runs_and_learns(capsys):
     final = float(namespace["info"].eval_cost)
     initial = float(noiseless_cost(namespace["task"], namespace["task"].theta_min_jerk))
     assert final < 0.1 * initial
+
+
+def test_public_api_is_explicit_and_importable():
+    import pijax
+
+    assert len(pijax.__all__) == len(set(pijax.__all__))
+    missing = [name for name in pijax.__all__ if not hasattr(pijax, name)]
+    assert missing == []
+    for name in ("make_pi2", "make_reinforce", "make_solver", "make_pi_control", "dmp"):
+        assert name in pijax.__all__
