@@ -69,3 +69,33 @@ def pi2_update(theta, eps, q, phi, basis, psi, R, h=10.0):
     dtheta_t = np.einsum("knd,kndb->ndb", P, m_eps)  # eq. 6.24
     wts = (N - np.arange(N))[:, None] * psi  # [N, B], eq. 6.25
     return np.einsum("nb,ndb->db", wts, dtheta_t) / wts.sum(axis=0)
+
+
+def viapoint_ndof_update(task, theta, eps):
+    """One full PI2 update on pijax's ``viapoint_ndof`` task in NumPy: the
+    rollouts of ``theta + eps`` and eqs 6.22-6.27; returns the new ``theta``.
+
+    Only the task's constants are read from the pijax object; the kernels
+    (eq. 6.3, centres equally spaced in time through the canonical system,
+    widths from the spacing) are rebuilt here.
+    """
+    s, d = task.settings, task.dmp
+    theta, eps = np.asarray(theta, float), np.asarray(eps, float)
+    centres = np.exp(-s.alpha_x * np.linspace(0.0, 1.0, s.n_basis))
+    spacing = np.abs(np.diff(centres))
+    widths = 1.0 / (d.width * np.append(spacing, spacing[-1])) ** 2
+    y, f, basis, psi = dmp_rollouts(
+        theta + eps,
+        np.asarray(task.y0),
+        np.asarray(task.goal),
+        dt=s.dt,
+        tau=d.tau,
+        alpha_z=s.alpha_z,
+        beta_z=s.beta_z,
+        alpha_x=s.alpha_x,
+        centres=centres,
+        widths=widths,
+        modified=d.modified,
+    )
+    q, phi, w = viapoint_ndof_costs(y, f, via_idx=int(round(0.3 / s.dt)))
+    return theta + pi2_update(theta, eps, q, phi, basis, psi, w)

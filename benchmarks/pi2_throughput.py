@@ -33,28 +33,7 @@ import numpy_pi2  # noqa: E402
 from envs import kinematic  # noqa: E402
 from pijax import learner as learner_lib  # noqa: E402
 from pijax import pi2  # noqa: E402
-from pijax.dmp import kernel_centres  # noqa: E402
 from pijax.exploration import sample_eps  # noqa: E402
-
-
-def numpy_update(task, theta, eps):
-    s, d = task.settings, task.dmp
-    c, h = kernel_centres(d)
-    y, f, basis, psi = numpy_pi2.dmp_rollouts(
-        theta + eps,
-        np.asarray(task.y0),
-        np.asarray(task.goal),
-        dt=s.dt,
-        tau=d.tau,
-        alpha_z=s.alpha_z,
-        beta_z=s.beta_z,
-        alpha_x=s.alpha_x,
-        centres=c,
-        widths=h,
-        modified=d.modified,
-    )
-    q, phi, w = numpy_pi2.viapoint_ndof_costs(y, f, via_idx=int(round(0.3 / s.dt)))
-    return theta + numpy_pi2.pi2_update(theta, eps, q, phi, basis, psi, w)
 
 
 def main() -> None:
@@ -85,7 +64,7 @@ def main() -> None:
     ours = np.asarray(
         theta + pi2.pi2_delta(batch, theta, task.control_weight, task.activation, 10.0)
     )
-    ref = numpy_update(task, np.asarray(theta), np.asarray(eps))
+    ref = numpy_pi2.viapoint_ndof_update(task, np.asarray(theta), np.asarray(eps))
     err = float(np.max(np.abs(ours - ref)))
     print(
         f"same-noise update: max |pijax - numpy| = {err:.2e} (max |dtheta| = "
@@ -118,7 +97,7 @@ def main() -> None:
         th = th_np[r]
         for _ in range(args.numpy_updates):
             z = rng.standard_normal((args.rollouts, 1) + th.shape) * args.noise
-            th = numpy_update(task, th, z * mask[None])
+            th = numpy_pi2.viapoint_ndof_update(task, th, z * mask[None])
     np_s = time.perf_counter() - t
     np_rate = args.runs * args.numpy_updates / np_s
 

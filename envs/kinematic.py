@@ -56,16 +56,7 @@ class DMPTaskSettings:
     init_noise: float = 0.1
 
     def dmp_config(self, n_dof: int) -> dmp.DMPConfig:
-        return dmp.DMPConfig(
-            n_dof=n_dof,
-            n_basis=self.n_basis,
-            duration=self.duration,
-            dt=self.dt,
-            alpha_z=self.alpha_z,
-            beta_z=self.beta_z,
-            alpha_x=self.alpha_x,
-            formulation=self.formulation,
-        )
+        return dmp.config_from(self, n_dof)
 
 
 class DMPTask(dmp_task.DMPTask):

@@ -108,6 +108,14 @@ class DMPConfig:
         return self.formulation == "ijspeert2013"
 
 
+def config_from(settings, n_dof: int) -> DMPConfig:
+    """A :class:`DMPConfig` for ``n_dof`` DOF whose other fields come from
+    ``settings`` (any object with some of the same attribute names)."""
+    names = [f.name for f in dataclasses.fields(DMPConfig) if f.name != "n_dof"]
+    kw = {k: getattr(settings, k) for k in names if hasattr(settings, k)}
+    return DMPConfig(n_dof=n_dof, **kw)
+
+
 class DMPTrajectory(NamedTuple):
     """One DMP rollout.
 

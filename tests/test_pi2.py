@@ -100,31 +100,12 @@ def _jax_update_with_eps(task, theta, eps):
 
 def test_update_matches_plain_numpy_reference():
     task = kinematic.viapoint_ndof(dof=4)
-    s, d = task.settings, task.dmp
     theta = task.initial_theta(jax.random.PRNGKey(5))
     eps = sample_eps(jax.random.PRNGKey(6), "active_basis", 0.3, task.activation, 8)
-    ours = np.asarray(_jax_update_with_eps(task, theta, eps))
-    from pijax.dmp import kernel_centres
-
-    c, h = kernel_centres(d)
-    th_np, eps_np = np.asarray(theta), np.asarray(eps)
-    y, f, basis, psi = numpy_pi2.dmp_rollouts(
-        th_np + eps_np,
-        np.asarray(task.y0),
-        np.asarray(task.goal),
-        dt=s.dt,
-        tau=d.tau,
-        alpha_z=s.alpha_z,
-        beta_z=s.beta_z,
-        alpha_x=s.alpha_x,
-        centres=c,
-        widths=h,
-        modified=d.modified,
-    )
-    q, phi, w = numpy_pi2.viapoint_ndof_costs(y, f, via_idx=30)
-    ref = numpy_pi2.pi2_update(th_np, eps_np, q, phi, basis, psi, w)
+    ours = np.asarray(theta + _jax_update_with_eps(task, theta, eps))
+    ref = numpy_pi2.viapoint_ndof_update(task, theta, eps)
     np.testing.assert_allclose(ours, ref, rtol=1e-9, atol=1e-12)
-    assert np.abs(ref).max() > 1e-3  # a real update, not zero
+    assert np.abs(ref - np.asarray(theta)).max() > 1e-3  # a real update, not zero
 
 
 def test_large_h_picks_the_best_rollout_per_time_step():
