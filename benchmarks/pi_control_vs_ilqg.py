@@ -113,8 +113,13 @@ def risk_sensitivity(samples):
         dt=dt,
         noise=lambda x, u, t, p: jnp.array([[c]]),
     )
+    # Passive sampling (Table 4.1). The iterative form applies the local-control
+    # map R^-1 G^T H_s^-1 G = 1 / M (> 1 when risk averse) to the weighted
+    # samples every iteration; once the weights degenerate that amplifies the
+    # plan geometrically (seen here for M < 0.3), so passive estimates,
+    # averaged over iterations, are the robust choice for small M.
     cfg = pc.PIControlConfig(
-        n_samples=samples, state_dependent_G=False, risk_sensitive=True
+        n_samples=samples, mode="passive", state_dependent_G=False, risk_sensitive=True
     )
     ctl = pc.make_pi_control(cfg, prob, None, jnp.ones(1))
     for gamma in (1e12, 4.0, 1.0, 0.5, 0.4):
