@@ -115,26 +115,25 @@ class PI2Info(NamedTuple):
 
 def projected_noise(basis: jax.Array, eps: jax.Array) -> jax.Array:
     """``M_t eps_t`` with ``M_t = g g^T / (g^T g)`` (isotropic R), ``[..., B]``."""
-    return basis * _coefficient(basis, eps)[..., None]
+    return basis * _coefficient(basis, eps)[0][..., None]
 
 
-def _coefficient(basis: jax.Array, v: jax.Array) -> jax.Array:
-    """``g^T v / g^T g`` (0 where ``g = 0``): ``M v = g * coefficient``, ``[...]``."""
+def _coefficient(basis: jax.Array, v: jax.Array):
+    """``(g^T v / g^T g, g^T g)``, the first 0 where ``g = 0``: ``M v = g * c``."""
     gg = jnp.sum(basis * basis, axis=-1)
     gv = jnp.sum(basis * v, axis=-1)
-    return jnp.where(gg > 0, gv / jnp.where(gg > 0, gg, 1.0), 0.0)
+    return jnp.where(gg > 0, gv / jnp.where(gg > 0, gg, 1.0), 0.0), gg
 
 
 def path_costs(batch: Batch, theta: jax.Array, R: jax.Array) -> jax.Array:
     """Per-time-step cost-to-go ``S(tau_i)`` of eq. 6.23, ``[K, N, D]``."""
-    return _path_costs(batch, theta, R, _coefficient(batch.basis, batch.eps))
+    return _path_costs(batch, theta, R, *_coefficient(batch.basis, batch.eps))
 
 
-def _path_costs(batch: Batch, theta, R, coef) -> jax.Array:
+def _path_costs(batch: Batch, theta, R, coef, gg) -> jax.Array:
     # |theta + M eps|^2 = |theta|^2 + 2 c g^T theta + c^2 g^T g, c = g^T eps / g^T g;
     # expanded so that no [K, N, D, B] array is formed.
     g_theta = jnp.einsum("kndb,db->knd", batch.basis, theta)
-    gg = jnp.sum(batch.basis * batch.basis, axis=-1)
     sq = jnp.sum(theta * theta, axis=-1) + 2.0 * coef * g_theta + coef**2 * gg
     ctrl = jnp.where(batch.valid[:, None, None], 0.5 * R * sq, 0.0)  # [K, N, D]
     state_part = batch.q[:, :, None] + ctrl
@@ -181,8 +180,8 @@ def time_average(dtheta_t: jax.Array, activation: jax.Array) -> jax.Array:
 
 def pi2_delta(batch: Batch, theta, R, activation, h) -> jax.Array:
     """The PI2 parameter update ``dtheta: [D, B]`` (eqs 6.22-6.25)."""
-    coef = _coefficient(batch.basis, batch.eps)  # M eps = g * coef, [K, N, D]
-    S = _path_costs(batch, theta, R, coef)  # eq. 6.23, [K, N, D]
+    coef, gg = _coefficient(batch.basis, batch.eps)  # M eps = g * coef, [K, N, D]
+    S = _path_costs(batch, theta, R, coef, gg)  # eq. 6.23, [K, N, D]
     P = pi2_weights(S, h, batch.valid)  # eqs 6.22, 6.27, [K, N, D]
     dtheta_t = jnp.einsum("knd,kndb->ndb", P * coef, batch.basis)  # eq. 6.24
     return time_average(dtheta_t, activation)
