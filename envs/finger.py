@@ -32,8 +32,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from envs.trajopt_tasks import ASSETS, TrajOptTask, mjx_dynamics
-from pijax.trajopt.problem import NativeModel, Problem
+from envs.trajopt_tasks import ASSETS, TrajOptTask, cost_params, mjx_problem
 
 JOINTS = ("MCP", "PIP", "DIP")
 TENDONS = ("FDP", "FDS", "EI", "EC", "LUM", "RI", "UI")
@@ -324,27 +323,16 @@ def finger(
     def noise(x, u, t, p):
         return jnp.zeros((13, 7), x.dtype).at[6:].set(c * jnp.diag(p["s"] * u + p["a"]))
 
-    f = lambda v: jnp.asarray(v, jnp.result_type(float))
-    params = {
-        "r": f(control_weight),
-        "w_T": f(terminal_weight),
-        "w_v": f(terminal_velocity_weight),
-        "s": f(noise_scale),
-        "a": f(additive_noise),
-    }
-    problem = Problem(
-        dynamics=mjx_dynamics(mj_model),
-        cost=cost,
-        terminal_cost=terminal_cost,
-        n_state=13,
-        n_control=7,
-        horizon=horizon,
-        dt=dt,
-        noise=noise,
-        discrete=True,
-        lower=(0.0,) * 7,
-        upper=(1.0,) * 7,
-        native=NativeModel(mj_model),
+    params = cost_params(
+        r=control_weight,
+        w_T=terminal_weight,
+        w_v=terminal_velocity_weight,
+        s=noise_scale,
+        a=additive_noise,
+    )
+    # bounds in units of each tendon's maximal force: tendons only pull
+    problem = mjx_problem(
+        mj_model, cost, terminal_cost, noise, horizon, bounds=((0.0,) * 7, (1.0,) * 7)
     )
     state_names = tuple(f"{j} [rad]" for j in JOINTS)
     state_names += tuple(f"{j} vel [rad/s]" for j in JOINTS)

@@ -104,6 +104,43 @@ def _bounds(mj_model):
     return tuple(float(v) for v in lo), tuple(float(v) for v in hi)
 
 
+def cost_params(**weights) -> dict[str, Any]:
+    """Cost / noise weights as arrays of the default float dtype (a params pytree)."""
+    return {k: jnp.asarray(v, jnp.result_type(float)) for k, v in weights.items()}
+
+
+def mjx_problem(
+    mj_model,
+    cost,
+    terminal_cost,
+    noise,
+    horizon: int,
+    *,
+    dynamics=None,
+    native: bool = True,
+    bounds: tuple[tuple[float, ...], tuple[float, ...]] | None = None,
+) -> Problem:
+    """A discrete :class:`Problem` stepping ``mj_model`` (one ``mjx.step`` unless
+    ``dynamics`` is given), state ``[qpos, qvel, act]``, controls ``ctrl``, step
+    ``opt.timestep``, box bounds from ``ctrlrange`` unless ``bounds`` is given,
+    and the native model for ``native_fd`` linearisation when ``native``."""
+    lower, upper = _bounds(mj_model) if bounds is None else bounds
+    return Problem(
+        dynamics=mjx_dynamics(mj_model) if dynamics is None else dynamics,
+        cost=cost,
+        terminal_cost=terminal_cost,
+        n_state=mj_model.nq + mj_model.nv + mj_model.na,
+        n_control=mj_model.nu,
+        horizon=int(horizon),
+        dt=float(mj_model.opt.timestep),
+        noise=noise,
+        discrete=True,
+        lower=lower,
+        upper=upper,
+        native=NativeModel(mj_model) if native else None,
+    )
+
+
 # ----------------------------------------------------------------------------
 # Pendulum swing-up
 
@@ -140,13 +177,8 @@ def pendulum(
     """
     mj_model = load_model("pendulum")
     dt = float(mj_model.opt.timestep)
-    if dynamics == "mjx":
-        dyn, native = mjx_dynamics(mj_model), NativeModel(mj_model)
-    elif dynamics == "jax":
-        dyn, native = pendulum_jax_dynamics(dt), None
-    else:
+    if dynamics not in ("mjx", "jax"):
         raise ValueError(f"unknown pendulum dynamics {dynamics!r}; valid: mjx, jax")
-    lower, upper = _bounds(mj_model)
 
     def cost(x, u, t, p):
         return 0.5 * (p["r"] * u[0] ** 2 + p["w_v"] * x[1] ** 2)
@@ -157,27 +189,22 @@ def pendulum(
     def noise(x, u, t, p):
         return jnp.stack([jnp.zeros(()), (p["s"] * u[0] + p["a"]) / PEND_I])[:, None]
 
-    f = lambda v: jnp.asarray(v, jnp.result_type(float))
-    params = {
-        "r": f(control_weight),
-        "w_v": f(velocity_weight),
-        "w_T": f(terminal_weight),
-        "s": f(noise_scale),
-        "a": f(additive_noise),
-    }
-    problem = Problem(
-        dynamics=dyn,
-        cost=cost,
-        terminal_cost=terminal_cost,
-        n_state=2,
-        n_control=1,
-        horizon=int(horizon),
-        dt=dt,
-        noise=noise,
-        discrete=True,
-        lower=lower,
-        upper=upper,
-        native=native,
+    params = cost_params(
+        r=control_weight,
+        w_v=velocity_weight,
+        w_T=terminal_weight,
+        s=noise_scale,
+        a=additive_noise,
+    )
+    jax_twin = pendulum_jax_dynamics(dt) if dynamics == "jax" else None
+    problem = mjx_problem(
+        mj_model,
+        cost,
+        terminal_cost,
+        noise,
+        horizon,
+        dynamics=jax_twin,
+        native=dynamics == "mjx",
     )
     return TrajOptTask(
         "pendulum",
@@ -207,9 +234,7 @@ def cartpole(
     ``F = (s u + a) / m_total``.
     """
     mj_model = load_model("cartpole")
-    dt = float(mj_model.opt.timestep)
     m_total = float(np.sum(mj_model.body_mass))
-    lower, upper = _bounds(mj_model)
     goal = jnp.array([0.0, jnp.pi, 0.0, 0.0])
     w_terminal = jnp.array([1.0, 1.0, 0.1, 0.1])
 
@@ -225,28 +250,14 @@ def cartpole(
         z = jnp.zeros(())
         return jnp.stack([z, z, (p["s"] * u[0] + p["a"]) / m_total, z])[:, None]
 
-    f = lambda v: jnp.asarray(v, jnp.result_type(float))
-    params = {
-        "r": f(control_weight),
-        "w_x": f(state_weight),
-        "w_T": f(terminal_weight),
-        "s": f(noise_scale),
-        "a": f(additive_noise),
-    }
-    problem = Problem(
-        dynamics=mjx_dynamics(mj_model),
-        cost=cost,
-        terminal_cost=terminal_cost,
-        n_state=4,
-        n_control=1,
-        horizon=int(horizon),
-        dt=dt,
-        noise=noise,
-        discrete=True,
-        lower=lower,
-        upper=upper,
-        native=NativeModel(mj_model),
+    params = cost_params(
+        r=control_weight,
+        w_x=state_weight,
+        w_T=terminal_weight,
+        s=noise_scale,
+        a=additive_noise,
     )
+    problem = mjx_problem(mj_model, cost, terminal_cost, noise, horizon)
     return TrajOptTask(
         "cartpole",
         problem,
@@ -285,7 +296,6 @@ def unicycle(
     def terminal_cost(x, p):
         return 0.5 * p["w_x"] ** 2 * x @ x
 
-    f = lambda v: jnp.asarray(v, jnp.result_type(float))
     problem = Problem(
         dynamics=dynamics,
         cost=cost,
@@ -299,7 +309,7 @@ def unicycle(
     return TrajOptTask(
         "unicycle",
         problem,
-        {"w_x": f(state_weight), "w_u": f(control_weight)},
+        cost_params(w_x=state_weight, w_u=control_weight),
         np.asarray(x0, float),
         np.zeros(3),
         ("x", "y", "theta"),
