@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import pathlib
 import sys
-import time
 
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
@@ -46,10 +45,9 @@ def _cfg(overrides):
 
 
 def timed(fn, *args):
-    jax.block_until_ready(fn(*args))  # compile
-    t = time.perf_counter()
-    out = jax.block_until_ready(fn(*args))
-    return out, time.perf_counter() - t
+    """``(result, seconds of the second, compiled call)``."""
+    out, _, wall = trajopt_runner.timed(fn, *args)
+    return out, wall
 
 
 def compare(task_name, samples, iterations):

@@ -11,13 +11,12 @@ native FD measured in this process.
 from __future__ import annotations
 
 import argparse
-import time
 
-import jax
 import jax.numpy as jnp  # noqa: E402
 
 import pijax  # noqa: F401  (XLA flags before any JAX computation)
 from envs.trajopt_tasks import cartpole, pendulum  # noqa: E402
+from experiments.trajopt import timed  # noqa: E402
 from pijax.trajopt import (  # noqa: E402
     STATUS_NAMES,
     SolverConfig,
@@ -49,12 +48,7 @@ def main(argv=None) -> None:
         for variant, deriv in RUNS:
             config = SolverConfig(variant, deriv, box="boxqp", max_iterations=300)
             solver = make_solver(task.problem, config)
-            t0 = time.perf_counter()
-            res = jax.block_until_ready(solver(x0, U0, task.params, sp))
-            compile_s = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            res = jax.block_until_ready(solver(x0, U0, task.params, sp))
-            wall = time.perf_counter() - t0
+            res, compile_s, wall = timed(solver, x0, U0, task.params, sp)
             it = int(res.iterations)
             per_it = wall / max(it, 1)
             ref = per_it if ref is None else ref

@@ -64,12 +64,7 @@ def solve_case(task_name: str, model: str, derivatives: str):
     solver, sp = trajopt.build(cfg["algo"], task)
     x0 = jnp.asarray(task.x0, jnp.float64)
     U0 = task.initial_controls(jnp.float64)
-    t0 = time.perf_counter()
-    res = jax.block_until_ready(solver(x0, U0, task.params, sp))
-    first = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    res = jax.block_until_ready(solver(x0, U0, task.params, sp))
-    wall = time.perf_counter() - t0
+    res, first, wall = trajopt.timed(solver, x0, U0, task.params, sp)
     from pijax.trajopt import STATUS_NAMES
 
     it = int(res.iterations)

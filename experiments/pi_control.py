@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import logging
 import pathlib
-import time
 from typing import NamedTuple
 
 import jax
@@ -61,7 +60,7 @@ def run(cfg, out_dir) -> dict:
     """Optimise the configured task with path-integral control; write results."""
     import envs
     from experiments.io import write_json, write_npz
-    from experiments.trajopt import _plain, plot_cost, plot_trajectories
+    from experiments.trajopt import _plain, plot_cost, plot_trajectories, timed
     from pijax.trajopt.problem import rollout
 
     plain = _plain(cfg)
@@ -74,12 +73,7 @@ def run(cfg, out_dir) -> dict:
     x0, U0 = jnp.asarray(task.x0, dtype), task.initial_controls(dtype)
     key = jax.random.PRNGKey(int(plain.get("seed", 0)))
     solve = jax.jit(ctl.solve, static_argnums=4)
-    t0 = time.perf_counter()
-    jax.block_until_ready(solve(key, x0, U0, params, iterations))
-    compile_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    state, info = jax.block_until_ready(solve(key, x0, U0, params, iterations))
-    wall_s = time.perf_counter() - t0
+    (state, info), compile_s, wall_s = timed(solve, key, x0, U0, params, iterations)
     X = np.asarray(rollout(task.problem, x0, state.U, task.params))
     history = np.concatenate([[float(info.cost[0])], np.asarray(info.cost)])
     metrics = {

@@ -23,6 +23,17 @@ _NUMBERS = ("mu_init", "mu_min", "mu_max", "mu_factor", "eig_lambda")
 _NUMBERS += ("accept_ratio", "tol_fun", "tol_grad")
 
 
+def timed(fn, *args):
+    """Call ``fn(*args)`` twice (the first compiles); returns
+    ``(result, first_call_s, second_call_s)``."""
+    t0 = time.perf_counter()
+    jax.block_until_ready(fn(*args))
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    out = jax.block_until_ready(fn(*args))
+    return out, first, time.perf_counter() - t0
+
+
 def settings(cfg: dict, bounded: bool = True):
     """Validate an ``algo`` config: ``(SolverConfig, SolverParams)``.
 
@@ -150,12 +161,7 @@ def run(cfg, out_dir) -> dict:
     x0 = jnp.asarray(task.x0, dtype)
     U0 = task.initial_controls(dtype)
 
-    t0 = time.perf_counter()
-    res = jax.block_until_ready(solver(x0, U0, task.params, sp))
-    compile_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    res = jax.block_until_ready(solver(x0, U0, task.params, sp))
-    wall_s = time.perf_counter() - t0
+    res, compile_s, wall_s = timed(solver, x0, U0, task.params, sp)
 
     iterations = int(res.iterations)
     history = np.asarray(res.cost_history)[: iterations + 1]
