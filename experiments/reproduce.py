@@ -250,17 +250,26 @@ def _write_summary(out: pathlib.Path, lines: list[str]) -> None:
 # --------------------------------------------------------------------------
 
 
+def run_and_describe(task_name, algos, runs, updates, seed):
+    """Run every algorithm on ``task_name``; describe the initial motion and
+    each algorithm's final motion of run 0 for the trajectory plots."""
+    results, task = {}, None
+    for a in algos:
+        task, results[a] = run_named(task_name, a, runs, updates, seed)
+    described = {"initial": task.describe(jnp.asarray(results["pi2"].theta0[0]))}
+    for a, r in results.items():
+        described[LABELS[a]] = task.describe(jnp.asarray(r.theta[0]))
+    return task, results, described
+
+
 def fig6_1(out, runs=10, updates=1000, seed=0, algos=("pi2",) + GRADIENT) -> dict:
     """Fig. 6.1: reach_1dof with 15 (a-c) and 2 (d) rollouts per update."""
     out = pathlib.Path(out) / "fig6_1"
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    results, task = {}, None
-    for a in algos:
-        task, results[a] = run_named("reach_1dof", a, runs, updates, seed)
-    described = {"initial": task.describe(jnp.asarray(results["pi2"].theta0[0]))}
-    for a, r in results.items():
-        described[LABELS[a]] = task.describe(jnp.asarray(r.theta[0]))
+    task, results, described = run_and_describe(
+        "reach_1dof", algos, runs, updates, seed
+    )
     plots.plot_dmp_trajectories(
         out / "fig6_1ab.png", described, "reach_1dof after learning"
     )
@@ -313,12 +322,9 @@ def fig6_2(
     out = pathlib.Path(out) / "fig6_2"
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    results, task = {}, None
-    for a in algos:
-        task, results[a] = run_named("viapoint_1dof", a, runs, updates, seed)
-    described = {"initial": task.describe(jnp.asarray(results["pi2"].theta0[0]))}
-    for a, r in results.items():
-        described[LABELS[a]] = task.describe(jnp.asarray(r.theta[0]))
+    task, results, described = run_and_describe(
+        "viapoint_1dof", algos, runs, updates, seed
+    )
     plots.plot_dmp_trajectories(out / "fig6_2a.png", described, "viapoint_1dof")
     _plot_curves(out / "fig6_2b.png", results, "viapoint_1dof")
     # ablation: the same tuned numbers with unbiased (constant) exploration
