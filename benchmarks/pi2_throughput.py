@@ -55,7 +55,7 @@ def same_noise_updates(task, theta, z, pattern):
         task, learner_lib.Samples(None, None, held, pattern)
     )
     basis = task.constant_basis
-    fast = theta + pi2.pi2_delta_held(fast_batch, theta, R, act, 10.0, basis, pattern)
+    fast = theta + pi2.pi2_delta_held(fast_batch, theta, R, act, 10.0, basis)
     return np.asarray(ref_path), np.asarray(fast), np.asarray(eps)
 
 

@@ -79,6 +79,23 @@ def noise_pattern(mode: str, activation) -> np.ndarray | None:
     return None
 
 
+def standard_normal(key: jax.Array, shape, dtype) -> jax.Array:
+    """The exploration draws: standard normals of ``shape``, cast to ``dtype``.
+
+    Drawn in float32 with JAX's classic (non-partitionable) threefry counter
+    layout, whatever the working precision. On a CPU a float64 normal costs
+    1.7x a float32 one (the inverse error function in double precision) and
+    the partitionable layout another 1.3x; together they were 43 % of a
+    10-DOF PI2 update (``benchmarks/pi2_throughput.py``). The draws stay
+    deterministic per key; their 24-bit resolution is far below anything the
+    learners can see. The runs axis is sharded by ``vmap`` over per-run keys,
+    so the classic layout costs nothing there (``tests/test_engine.py``'s
+    two-device test checks the results are identical).
+    """
+    with jax.threefry_partitionable(False):
+        return jax.random.normal(key, shape, jnp.float32).astype(dtype)
+
+
 def _sigma_db(sigma, shape, dtype) -> jax.Array:
     sigma = jnp.asarray(sigma, dtype)
     if sigma.ndim == 1:  # one std per block
@@ -102,7 +119,7 @@ def make_held_sampler(mode: str, activation):
     dtype = jnp.asarray(activation).dtype
 
     def sample(key: jax.Array, sigma: jax.Array, n_rollouts: int) -> jax.Array:
-        z = jax.random.normal(key, (n_rollouts, d, b), dtype)
+        z = standard_normal(key, (n_rollouts, d, b), dtype)
         return z * _sigma_db(sigma, (d, b), dtype)
 
     return sample
@@ -124,7 +141,7 @@ def make_sampler(mode: str, activation):
     if mode == "per_step":
 
         def sample(key: jax.Array, sigma: jax.Array, n_rollouts: int) -> jax.Array:
-            z = jax.random.normal(key, (n_rollouts, n, d, b), dtype)
+            z = standard_normal(key, (n_rollouts, n, d, b), dtype)
             return z * _sigma_db(sigma, (d, b), dtype)
 
         return sample

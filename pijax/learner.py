@@ -27,10 +27,11 @@ import jax.numpy as jnp
 from pijax.task import (
     EpisodicTask,
     batch_rollouts,
-    batch_rollouts_held,
+    batch_rollouts_forcing,
     constant_basis,
     control_cost,
     held_control_cost,
+    held_forcing,
     noiseless_cost,
 )
 
@@ -89,6 +90,8 @@ class Batch(NamedTuple):
         cost: ``[K]`` total cost of each rollout (``+inf`` where not valid).
         valid: ``[K]`` bool, False for rollouts with NaN / inf costs.
         held: the samples' :class:`HeldNoise` (``None`` on the reference path).
+        forcing: ``[K, N, D]`` forcing ``g_t^T theta_t`` of each rollout on the
+            fast path (``None`` on the reference path); zero where not valid.
     """
 
     theta_t: jax.Array | None
@@ -100,6 +103,7 @@ class Batch(NamedTuple):
     cost: jax.Array
     valid: jax.Array
     held: HeldNoise | None = None
+    forcing: jax.Array | None = None
 
 
 class StepInfo(NamedTuple):
@@ -153,11 +157,12 @@ def make_batch(task: EpisodicTask, samples: Samples) -> Batch:
                 f"held samples need a task with a constant basis; {task.name!r} "
                 "has none (give theta_t and eps instead)"
             )
-        res = batch_rollouts_held(task, held.centre, held.z, pattern)
+        forcing = held_forcing(task.constant_basis, held.centre, held.z, pattern)
+        res = batch_rollouts_forcing(task, forcing)
         control = held_control_cost(held.centre, held.z, pattern, task.control_weight)
         theta_t = eps = None
     else:
-        theta_t, eps = samples.theta_t, samples.eps
+        theta_t, eps, forcing = samples.theta_t, samples.eps, None
         res = batch_rollouts(task, theta_t)
         control = jax.vmap(control_cost, in_axes=(0, None))(
             theta_t, task.control_weight
@@ -185,6 +190,7 @@ def make_batch(task: EpisodicTask, samples: Samples) -> Batch:
         cost=jnp.where(valid, cost, jnp.inf),
         valid=valid,
         held=held,
+        forcing=clean(forcing),
     )
 
 

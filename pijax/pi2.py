@@ -163,8 +163,22 @@ def _path_costs(batch: Batch, theta, R, coef, gg, g_theta=None) -> jax.Array:
     sq = jnp.sum(theta * theta, axis=-1) + 2.0 * coef * g_theta + coef**2 * gg
     ctrl = jnp.where(batch.valid[:, None, None], 0.5 * R * sq, 0.0)  # [K, N, D]
     state_part = batch.q[:, :, None] + ctrl
-    to_go = jnp.flip(jnp.cumsum(jnp.flip(state_part, axis=1), axis=1), axis=1)
-    return batch.phi[:, None, None] + to_go
+    return batch.phi[:, None, None] + cost_to_go(state_part)
+
+
+# Above this many steps the cost-to-go is a cumulative sum; up to it, a product
+# with the [N, N] upper-triangular ones (fewer passes on CPU: measured 0.19 ms
+# against 0.31-0.39 ms for [10, 15, 50, 10], benchmarks/pi2_throughput.py).
+_TRIANGULAR_MAX_STEPS = 256
+
+
+def cost_to_go(x: jax.Array) -> jax.Array:
+    """``sum_{j >= i} x[:, j]`` along axis 1 of ``x: [K, N, ...]`` (eq. 6.23)."""
+    n = x.shape[1]
+    if n > _TRIANGULAR_MAX_STEPS:
+        return jax.lax.cumsum(x, axis=1, reverse=True)
+    upper = jnp.triu(jnp.ones((n, n), x.dtype))  # upper[i, j] = 1 for j >= i
+    return jnp.einsum("ij,kj...->ki...", upper, x)
 
 
 def pi2_weights(
@@ -185,12 +199,17 @@ def pi2_weights(
     return range_weights(S, h, valid)
 
 
-def time_average(dtheta_t: jax.Array, activation: jax.Array) -> jax.Array:
-    """Eq. 6.25: ``[N, D, B]`` per-step updates -> ``[D, B]`` update."""
-    n = dtheta_t.shape[0]
+def _time_weights(activation: jax.Array) -> jax.Array:
+    # eq. 6.25's normalised weights (N - i) psi_j,i / sum_i (N - i) psi_j,i
+    n = activation.shape[0]
     w = (n - jnp.arange(n, dtype=activation.dtype))[:, None, None] * activation
     denom = jnp.sum(w, axis=0)
-    return jnp.sum(w * dtheta_t, axis=0) / jnp.where(denom > 0, denom, 1.0)
+    return w / jnp.where(denom > 0, denom, 1.0)
+
+
+def time_average(dtheta_t: jax.Array, activation: jax.Array) -> jax.Array:
+    """Eq. 6.25: ``[N, D, B]`` per-step updates -> ``[D, B]`` update."""
+    return jnp.sum(_time_weights(activation) * dtheta_t, axis=0)
 
 
 def pi2_delta(batch: Batch, theta, R, activation, h) -> jax.Array:
@@ -202,27 +221,25 @@ def pi2_delta(batch: Batch, theta, R, activation, h) -> jax.Array:
     return time_average(dtheta_t, activation)
 
 
-def pi2_delta_held(batch: Batch, theta, R, activation, h, basis, pattern) -> jax.Array:
+def pi2_delta_held(batch: Batch, theta, R, activation, h, basis) -> jax.Array:
     """:func:`pi2_delta` on the fast path (``batch.held`` set), ``[D, B]``.
 
     Args:
         batch: a fast-path batch (:func:`pijax.learner.make_batch` of held
             samples); theta: ``[D, B]``; R: ``[D]``; activation: ``[N, D, B]``;
-        h: sensitivity; basis: the task's constant ``g_t: [N, D, B]``;
-        pattern: ``[N, D, B]`` noise pattern of the held draws.
+        h: sensitivity; basis: the task's constant ``g_t: [N, D, B]``.
     """
-    held = batch.held
     gg = jnp.sum(basis * basis, axis=-1)  # [N, D]
-    # g^T eps_t = g^T (c - theta) + (g pattern_t)^T z, [K, N, D]
-    g_eps = jnp.einsum("ndb,kdb->knd", basis, held.centre - theta) + jnp.einsum(
-        "ndb,kdb->knd", basis * pattern, held.z
-    )
-    coef = jnp.where(gg > 0, g_eps / jnp.where(gg > 0, gg, 1.0), 0.0)  # M eps = g c
     g_theta = jnp.einsum("ndb,db->nd", basis, theta)
+    # g^T eps_t = g^T theta_t - g^T theta = f_t - g^T theta: the rollouts' own
+    # forcing, [K, N, D]; M eps_t = g_t coef
+    g_eps = batch.forcing - g_theta
+    coef = jnp.where(gg > 0, g_eps / jnp.where(gg > 0, gg, 1.0), 0.0)
     S = _path_costs(batch, theta, R, coef, gg, g_theta)  # eq. 6.23, [K, N, D]
     P = pi2_weights(S, h, batch.valid)  # eqs 6.22, 6.27, [K, N, D]
-    dtheta_t = jnp.sum(P * coef, axis=0)[..., None] * basis  # eq. 6.24, [N, D, B]
-    return time_average(dtheta_t, activation)
+    # eqs 6.24-6.25 at once: sum_i w_i g_i sum_k P coef / sum_i w_i
+    w = _time_weights(activation)
+    return jnp.einsum("nd,ndb->db", jnp.sum(P * coef, axis=0), w * basis)
 
 
 def make_pi2(config: PI2Config, task: EpisodicTask) -> Learner:
@@ -259,7 +276,7 @@ def make_pi2(config: PI2Config, task: EpisodicTask) -> Learner:
             return Samples(None, None, HeldNoise(centre, z), pattern)
 
         def delta(batch, theta, params):
-            return pi2_delta_held(batch, theta, R, activation, params.h, basis, pattern)
+            return pi2_delta_held(batch, theta, R, activation, params.h, basis)
 
         def keep(batch, best):
             return HeldNoise(batch.held.centre[best], batch.held.z[best])

@@ -21,7 +21,7 @@ not depend on the rollout (a DMP's open-loop phase) declares it as
 ``constant_basis: [N, D, B]`` and offers ``rollout_forcing(f: [N, D])``, the
 same episode driven directly by the forcing ``f_t = g_t^T theta_t``. Learners
 whose noise is held per basis (:class:`pijax.learner.HeldNoise`) then never
-form ``[K, N, D, B]`` tensors (:func:`batch_rollouts_held`).
+form ``[K, N, D, B]`` tensors (:func:`batch_rollouts_forcing`).
 """
 
 from __future__ import annotations
@@ -138,15 +138,13 @@ def held_forcing(
     )
 
 
-def batch_rollouts_held(
-    task: ForcingTask, centre: jax.Array, z: jax.Array, pattern: jax.Array
-) -> RolloutResult:
-    """The fast path's batching layer: held samples -> batched results.
+def batch_rollouts_forcing(task: ForcingTask, forcing: jax.Array) -> RolloutResult:
+    """The fast path's batching layer: forcing ``[K, N, D]`` -> batched results.
 
-    Rollout ``k`` runs ``theta_t = centre_k + z_k * pattern_t`` (shapes as in
-    :func:`held_forcing`); the result's ``basis`` is ``None``.
+    Rollout ``k`` runs ``task.rollout_forcing(forcing[k])``; the result's
+    ``basis`` is ``None`` (:func:`held_forcing` makes the forcing of held
+    samples).
     """
-    forcing = held_forcing(task.constant_basis, centre, z, pattern)
     res = jax.vmap(task.rollout_forcing)(forcing)
     return RolloutResult(q=res.q, phi=res.phi, basis=None)
 

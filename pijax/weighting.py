@@ -33,6 +33,18 @@ def _normalise(w: jax.Array) -> jax.Array:
     return jnp.where(total > 0, w / jnp.where(total > 0, total, 1.0), 0.0)
 
 
+def _masked_min(S: jax.Array, ok: jax.Array) -> jax.Array:
+    """``min`` over axis 0 of the entries where ``ok`` (the dtype's max if none)."""
+    big = jnp.finfo(S.dtype).max
+    return jnp.min(jnp.where(ok, S, big), axis=0, keepdims=True)
+
+
+def _weights(S, inv_temperature, ok, s_min) -> jax.Array:
+    # exp(-(S - min S) / lambda), normalised over axis 0; 0 where not ok
+    expo = -inv_temperature * (jnp.where(ok, S, s_min) - s_min)
+    return _normalise(jnp.where(ok, jnp.exp(expo), 0.0))
+
+
 def exp_weights(
     S: jax.Array, inv_temperature: jax.Array, valid: jax.Array | None = None
 ) -> jax.Array:
@@ -48,10 +60,7 @@ def exp_weights(
         wherever a roll-out is valid.
     """
     ok = _mask(S, valid)
-    big = jnp.finfo(S.dtype).max
-    s_min = jnp.min(jnp.where(ok, S, big), axis=0, keepdims=True)
-    expo = -inv_temperature * (jnp.where(ok, S, s_min) - s_min)
-    return _normalise(jnp.where(ok, jnp.exp(expo), 0.0))
+    return _weights(S, inv_temperature, ok, _masked_min(S, ok))
 
 
 def range_weights(
@@ -62,12 +71,11 @@ def range_weights(
     Equal costs give uniform weights; invariant to ``S -> a S + b`` (``a > 0``).
     """
     ok = _mask(S, valid)
-    big = jnp.finfo(S.dtype).max
-    s_min = jnp.min(jnp.where(ok, S, big), axis=0, keepdims=True)
-    s_max = jnp.max(jnp.where(ok, S, -big), axis=0, keepdims=True)
+    s_min = _masked_min(S, ok)
+    s_max = -_masked_min(-S, ok)
     span = s_max - s_min
     inv_t = jnp.where(span > 0, h / jnp.where(span > 0, span, 1.0), 0.0)
-    return exp_weights(S, inv_t, ok)
+    return _weights(S, inv_t, ok, s_min)
 
 
 def effective_sample_size(P: jax.Array) -> jax.Array:

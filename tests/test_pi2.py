@@ -90,6 +90,14 @@ def test_time_average_of_a_constant_update_is_that_constant():
     )
 
 
+@pytest.mark.parametrize("n", [7, pi2._TRIANGULAR_MAX_STEPS + 3])
+def test_cost_to_go_is_the_reverse_cumulative_sum(n):
+    # both strategies (triangular product, cumulative sum) against a loop
+    x = np.random.default_rng(0).normal(size=(3, n, 2))
+    expected = np.stack([x[:, i:].sum(axis=1) for i in range(n)], axis=1)
+    np.testing.assert_allclose(pi2.cost_to_go(jnp.asarray(x)), expected, atol=1e-11)
+
+
 def test_active_basis_noise_is_held_while_a_basis_is_most_active():
     task = kinematic.reach_1dof()
     eps = sample_eps(jax.random.PRNGKey(4), "active_basis", 1.0, task.activation, 6)
@@ -330,7 +338,7 @@ def test_fast_path_update_matches_plain_numpy_reference():
         )
         assert batch.theta_t is None and batch.basis is None  # no [K, N, D, B]
         R, act, g = task.control_weight, task.activation, task.constant_basis
-        return pi2.pi2_delta_held(batch, theta, R, act, 10.0, g, pattern)
+        return pi2.pi2_delta_held(batch, theta, R, act, 10.0, g)
 
     dtheta = step(theta, z)
     eps = np.asarray(z)[:, None] * np.asarray(pattern)[None]
