@@ -2,6 +2,9 @@
 defaults:
   - task: viapoint_ndof
   - algo: pi2
+  # per-(algorithm, task) tuned values: configs/tuned/<algo>_<task>.yaml, when
+  # one exists (the thesis tuned exploration and learning rates per task)
+  - optional tuned: ${algo}_${task}
   - _self_
 
 seed: 0                 # fixes every random draw (initial parameters, exploration); 0 <= seed < 2**31

@@ -23,7 +23,7 @@ from envs import kinematic
 log = logging.getLogger(__name__)
 
 # Keys of a task config that belong to the runner, not to the task constructor.
-RUNNER_KEYS = ("name", "updates", "tuned")
+RUNNER_KEYS = ("name", "updates")
 
 
 @dataclasses.dataclass(frozen=True)

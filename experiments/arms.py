@@ -7,7 +7,7 @@ Usage::
 
 Each task is built exactly as the runner builds it (Hydra config
 ``task=<name> algo=pi2``, so the thesis settings of ``configs/task/*.yaml`` and
-``configs/algo/pi2.yaml``'s ``tuned`` entries apply). Writes, per task, into
+``configs/tuned/pi2_<task>.yaml`` apply). Writes, per task, into
 ``--out``: ``<task>_learning_curve.png`` (Figs 6.7 / 6.9 / 6.12, the door's
 gain cost drawn separately), ``<task>_trajectories.png`` (joint trajectories and
 gain schedules after 0 / 30 / 100 updates, 0 / 6 / 100 for the door; Figs 6.8,

@@ -7,7 +7,7 @@ Usage::
     python -m experiments.compare_beyond --out results/beyond_thesis
 
 Every (task, algorithm) pair runs with the settings ``pijax-run`` would use
-(``configs/task/*.yaml``, ``configs/algo/*.yaml`` with their ``tuned:``
+(``configs/task/*.yaml``, ``configs/algo/*.yaml`` with ``configs/tuned/``
 values), ``runs`` independent runs vmapped by :func:`pijax.engine.run_batched`
 under the same seed (the same initial parameters for every algorithm). Writes,
 atomically, ``README.md`` (the table), ``metrics.json`` and one learning-curve
@@ -55,7 +55,7 @@ TASKS = (
     ("rhythmic_viapoint", "rhythmic_viapoint", {}, None, {}),
 )
 # Settings a config does not carry yet: PI2's exploration on the rhythmic task
-# (configs/algo/pi2.yaml has no `tuned` entry for it). Mean cost after 200
+# (configs/tuned/ has no pi2 file for it). Mean cost after 200
 # updates (runner, seed 0): noise 0.03: 1080 (3 runs), 0.05: 1161 (5 runs),
 # 0.1 (the default): 1821 (5 runs), 0.3: 6081 (3 runs); initial ~3100.
 ALGO_OVERRIDES = {("rhythmic_viapoint", "pi2"): {"noise": 0.05}}

@@ -7,7 +7,7 @@ Usage::
 
 Each learner is built exactly as the runner builds it (Hydra config
 ``task=gap_jump algo=<name>``: ``configs/task/gap_jump.yaml`` and the
-``tuned.gap_jump`` entries of ``configs/algo/*.yaml``) and run over ``--runs``
+``configs/tuned/<algo>_gap_jump.yaml``) and run over ``--runs``
 seeds by :func:`pijax.engine.run_batched`, for 100 roll-outs each (PI2: 10
 for the first update, then 5 reused + 5 new, 19 updates; the others: their
 ``rollouts`` per update). Writes into ``--out`` (``results/gap_jump``):
@@ -39,7 +39,7 @@ from pijax import engine  # noqa: E402
 ALGOS = ("pi2", "power", "reinforce")
 TOTAL_ROLLOUTS = 100  # thesis 6.4.4: 100 trials per run
 # PoWER and REINFORCE draw 10 new roll-outs per update (10 updates = 100); their
-# noise and step sizes are the `tuned.gap_jump` entries of configs/algo/*.yaml.
+# noise and step sizes are configs/tuned/<algo>_gap_jump.yaml.
 OVERRIDES = {"power": ["algo.rollouts=10"], "reinforce": ["algo.rollouts=10"]}
 
 

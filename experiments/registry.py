@@ -205,11 +205,11 @@ def _covar_params(cfg: dict):
 
     return covar_params(
         cfg["noise"],
-        cfg.get("h", 10.0),
-        cfg.get("covar_lr", 1.0),
-        cfg.get("lower_relative", 0.01),
-        cfg.get("lower_absolute", 0.0),
-        float(cfg.get("upper_absolute") or float("inf")),
+        cfg["h"],
+        cfg["covar_lr"],
+        cfg["lower_relative"],
+        cfg["lower_absolute"],
+        float("inf") if cfg["upper_absolute"] is None else cfg["upper_absolute"],
     )
 
 
@@ -218,8 +218,8 @@ def _pi2_cma_settings(cfg: dict):
 
     config = PI2CMAConfig(
         n_rollouts=int(cfg["rollouts"]),
-        covar_update=str(cfg.get("covar_update", "full")),
-        covar_weights=str(cfg.get("covar_weights", "per_step")),
+        covar_update=str(cfg["covar_update"]),
+        covar_weights=str(cfg["covar_weights"]),
     )
     return config, _covar_params(cfg)
 
@@ -236,7 +236,7 @@ def _pibb_settings(cfg: dict):
 
     config = PIBBConfig(
         n_rollouts=int(cfg["rollouts"]),
-        covar_update=str(cfg.get("covar_update", "diag")),
+        covar_update=str(cfg["covar_update"]),
     )
     return config, _covar_params(cfg)
 
@@ -259,7 +259,7 @@ def _build_cmaes(cfg: dict, task):
     from pijax.cmaes import cmaes_params, make_cmaes
 
     config = _cmaes_settings(cfg)
-    params = cmaes_params(config, task, cfg["noise"], cfg.get("std_min", 1e-8))
+    params = cmaes_params(config, task, cfg["noise"], cfg["std_min"])
     return make_cmaes(config, task), params
 
 

@@ -11,7 +11,7 @@ Usage::
 
 Options: ``--runs 10 --updates 1000 --seed 0 --out results``. Settings are
 those of ``pijax-run`` (Hydra compose of ``configs/``: the task's preset, each
-algorithm's per-task ``tuned`` values); runs go through
+algorithm's per-task tuned values of ``configs/tuned/``); runs go through
 :func:`pijax.engine.run_batched`. The pieces live in :mod:`experiments.repro`.
 """
 
@@ -164,7 +164,7 @@ def fig6_1(
         "",
         *report.speed_table(res2, opt),
         "",
-        "## Settings (configs/algo, tuned values)",
+        "## Settings (configs/algo, tuned values of configs/tuned)",
         "",
         *report.settings_lines(res),
     ]
@@ -212,7 +212,7 @@ def fig6_2(
         "Mean y(300 ms) after learning: "
         + ", ".join(f"{figures.LABELS[a]} {v:.3f}" for a, v in y300.items()),
         "",
-        "## Settings (configs/algo, tuned values)",
+        "## Settings (configs/algo, tuned values of configs/tuned)",
         "",
         *report.settings_lines(res),
     ]

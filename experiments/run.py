@@ -53,7 +53,7 @@ _INT_MAX = 2**31
 # or anything where the default is null.
 _PER_BLOCK = {"algo.noise"}
 _ALSO_LIST = {"task.moment_arms"}
-_UNCHECKED = {"algo.tuned"}
+_UNCHECKED = {"algo.per_dof"}  # a tuned file's table by task.dof
 # Optional settings (default null) that are scalars when given.
 _NULLABLE_NUMBER = {"task.duration", "algo.gamma", "debug.stop_after"}
 
@@ -77,7 +77,9 @@ def _plain(cfg: DictConfig) -> dict:
 
 
 def _defaults(task_name: str, algo_name: str) -> dict:
-    """The resolved config files' values for ``task_name`` / ``algo_name``."""
+    """The resolved config files' values for ``task_name`` / ``algo_name``
+    (with ``configs/tuned/<algo>_<task>.yaml`` over the algorithm's, as the
+    root config's defaults list puts it)."""
     files = {
         "task": CONFIGS / "task" / f"{task_name}.yaml",
         "algo": CONFIGS / "algo" / f"{algo_name}.yaml",
@@ -87,7 +89,11 @@ def _defaults(task_name: str, algo_name: str) -> dict:
             raise ValueError(f"{group} {path.stem!r} has no config file {path}")
     root = OmegaConf.to_container(OmegaConf.load(CONFIGS / "config.yaml"))
     root = {k: v for k, v in root.items() if k not in ("defaults", "hydra")}
-    groups = {g: OmegaConf.to_container(OmegaConf.load(p)) for g, p in files.items()}
+    groups = {g: OmegaConf.load(p) for g, p in files.items()}
+    tuned = CONFIGS / "tuned" / f"{algo_name}_{task_name}.yaml"
+    if tuned.is_file():
+        groups["algo"] = OmegaConf.merge(groups["algo"], OmegaConf.load(tuned))
+    groups = {g: OmegaConf.to_container(c) for g, c in groups.items()}
     return OmegaConf.to_container(OmegaConf.create({**root, **groups}), resolve=True)
 
 

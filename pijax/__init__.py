@@ -20,11 +20,19 @@ from pijax.dmp import (
 )
 from pijax.dmp_task import DMPTask
 from pijax.enac import make_enac
-from pijax.exploration import NOISE_MODES, make_sampler, sample_eps
+from pijax.engine import RunResult, RunState, init_runs, run_batched, stack_params
+from pijax.exploration import (
+    NOISE_MODES,
+    make_held_sampler,
+    make_sampler,
+    noise_pattern,
+    sample_eps,
+)
 from pijax.fd import make_fd
 from pijax.gpomdp import make_gpomdp
 from pijax.learner import (
     Batch,
+    HeldNoise,
     Learner,
     Samples,
     StepInfo,
@@ -61,6 +69,7 @@ from pijax.power import PoWERConfig, PoWERParams, make_power, power_params
 from pijax.reinforce import make_reinforce
 from pijax.task import (
     EpisodicTask,
+    ForcingTask,
     RolloutResult,
     TaskSpec,
     batch_rollouts,
@@ -92,16 +101,25 @@ __all__ = [
     "DMPTask",
     # exploration
     "NOISE_MODES",
+    "make_held_sampler",
     "make_sampler",
+    "noise_pattern",
     "sample_eps",
     # the learner interface
     "Batch",
+    "HeldNoise",
     "Learner",
     "Samples",
     "StepInfo",
     "make_batch",
     "make_run",
     "update",
+    # the run engine: runs (and grids) vmapped, chunked, sharded
+    "run_batched",
+    "init_runs",
+    "RunResult",
+    "RunState",
+    "stack_params",
     # PI2 (thesis 6.3, Table 6.1)
     "PI2Config",
     "PI2Info",
@@ -153,6 +171,7 @@ __all__ = [
     "make_mppi",
     # the task interface
     "EpisodicTask",
+    "ForcingTask",
     "RolloutResult",
     "TaskSpec",
     "batch_rollouts",

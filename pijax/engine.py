@@ -18,7 +18,10 @@ splits over more devices) is sharded over ``devices`` (default
 replicated. Runs are independent, so every device computes its own runs and
 the numbers do not depend on the device count (``tests/test_engine.py``). The
 axis is split over the largest device count that divides it (``runs=10`` on 4
-devices uses 2); with one run nothing is split.
+devices uses 2). Where that is one device (``runs=1``, or a prime count of
+runs), each update's roll-outs are split over all devices instead
+(:func:`rollout_sharding`); their numbers then agree with one device's to
+rounding (sums over roll-outs are reduced across devices).
 """
 
 from __future__ import annotations
@@ -121,29 +124,33 @@ def _initial_costs(task: EpisodicTask) -> Callable:
     return jax.jit(jax.vmap(lambda th: noiseless_cost(task, th)))
 
 
-def make_chunk_runner(learner: Learner, task: EpisodicTask, grid: bool = False):
+def make_chunk_runner(
+    learner: Learner, task: EpisodicTask, grid: bool = False, rollout_sharding=None
+):
     """``length -> jitted (state, params) -> (state, StepInfo [.., length])``.
 
-    Compiled once per chunk length; cached per ``(learner, task, grid)``, so
-    repeated :func:`run_batched` calls with the same objects compile once.
+    Compiled once per chunk length; cached per ``(learner, task, grid,
+    rollout_sharding)``, so repeated :func:`run_batched` calls with the same
+    objects compile once.
     """
     try:
-        return _cached_chunk_runner(learner, task, bool(grid))
+        return _cached_chunk_runner(learner, task, bool(grid), rollout_sharding)
     except TypeError:  # an unhashable task: no cache
-        return _chunk_runner(learner, task, bool(grid))
+        return _chunk_runner(learner, task, bool(grid), rollout_sharding)
 
 
 @functools.lru_cache(maxsize=32)
-def _cached_chunk_runner(learner: Learner, task: EpisodicTask, grid: bool):
-    return _chunk_runner(learner, task, grid)
+def _cached_chunk_runner(learner, task, grid: bool, rollout_sharding):
+    return _chunk_runner(learner, task, grid, rollout_sharding)
 
 
-def _chunk_runner(learner: Learner, task: EpisodicTask, grid: bool):
+def _chunk_runner(learner: Learner, task: EpisodicTask, grid: bool, rollouts=None):
     compiled: dict[int, Callable] = {}
 
     def get(length: int):
         if length not in compiled:
-            body = jax.vmap(make_run(learner, task, length), in_axes=(0, None))
+            run = make_run(learner, task, length, rollouts)
+            body = jax.vmap(run, in_axes=(0, None))
             if grid:
                 body = jax.vmap(body, in_axes=(0, 0))
             compiled[length] = jax.jit(body)
@@ -181,6 +188,22 @@ def device_shardings(
     return NamedSharding(mesh, spec), NamedSharding(mesh, PartitionSpec())
 
 
+def rollout_sharding(devices, runs: int, n_grid: int | None = None):
+    """The sharding of a leading roll-out axis over ``devices``, or ``None``.
+
+    Used when the runs (and grid) axis cannot be split (e.g. ``runs=1``) and
+    more than one device is given: then every update's roll-outs are split
+    over all of them (an uneven count is padded by XLA).
+    """
+    devices = list(jax.devices() if devices is None else devices)
+    batched, _ = device_shardings(devices, runs, n_grid)
+    if len(devices) < 2 or len(batched.mesh.devices.flat) > 1:
+        return None
+    return NamedSharding(
+        Mesh(np.asarray(devices), ("rollouts",)), PartitionSpec("rollouts")
+    )
+
+
 def run_batched(
     learner: Learner,
     task: EpisodicTask,
@@ -207,7 +230,8 @@ def run_batched(
         resume: a :class:`RunState` to continue from (its ``state`` must come
             from the same settings; the caller checks that).
         grid: ``params`` carries a leading grid axis (see module doc).
-        devices: devices to shard the runs over (default all; module doc).
+        devices: devices to shard the runs (or roll-outs) over (default all;
+            module doc).
 
     Returns:
         :class:`RunResult`.
@@ -225,10 +249,14 @@ def run_batched(
         )
     else:
         current = resume
-    batched, replicated = device_shardings(devices, runs, lead[0] if grid else None)
+    n_grid = lead[0] if grid else None
+    batched, replicated = device_shardings(devices, runs, n_grid)
+    rollouts = rollout_sharding(devices, runs, n_grid)
+    if rollouts is not None:  # the state and params live on all its devices
+        batched = replicated = NamedSharding(rollouts.mesh, PartitionSpec())
     current = current._replace(state=jax.device_put(current.state, batched))
     params = jax.device_put(params, replicated)
-    runner = make_chunk_runner(learner, task, grid)
+    runner = make_chunk_runner(learner, task, grid, rollouts)
     t0 = time.perf_counter() - current.wall_time_s
     while current.done < updates:
         length = min(chunk, updates - current.done)

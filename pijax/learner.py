@@ -141,7 +141,7 @@ class Learner(NamedTuple):
     tell: Callable
 
 
-def make_batch(task: EpisodicTask, samples: Samples) -> Batch:
+def make_batch(task: EpisodicTask, samples: Samples, rollout_sharding=None) -> Batch:
     """Run the batched rollouts of ``samples`` and sanitise their costs.
 
     Held samples (``samples.held``, only for a task with a constant basis,
@@ -149,7 +149,16 @@ def make_batch(task: EpisodicTask, samples: Samples) -> Batch:
     the forcing ``f_t = g_t^T theta_t`` and the control cost expanded per
     basis; the returned batch then has ``theta_t``, ``eps`` and ``basis`` set
     to ``None``.
+
+    ``rollout_sharding`` (a :class:`jax.sharding.Sharding` of a leading
+    roll-out axis, or ``None``) splits the roll-outs over devices: the
+    engine's choice when the runs axis cannot be split (:mod:`pijax.engine`).
     """
+    shard = (
+        (lambda a: a)
+        if rollout_sharding is None
+        else (lambda a: jax.lax.with_sharding_constraint(a, rollout_sharding))
+    )
     held, pattern = samples.held, samples.pattern
     if held is not None:
         if constant_basis(task) is None:
@@ -157,12 +166,12 @@ def make_batch(task: EpisodicTask, samples: Samples) -> Batch:
                 f"held samples need a task with a constant basis; {task.name!r} "
                 "has none (give theta_t and eps instead)"
             )
-        forcing = held_forcing(task.constant_basis, held.centre, held.z, pattern)
+        forcing = shard(held_forcing(task.constant_basis, held.centre, held.z, pattern))
         res = batch_rollouts_forcing(task, forcing)
         control = held_control_cost(held.centre, held.z, pattern, task.control_weight)
         theta_t = eps = None
     else:
-        theta_t, eps, forcing = samples.theta_t, samples.eps, None
+        theta_t, eps, forcing = shard(samples.theta_t), samples.eps, None
         res = batch_rollouts(task, theta_t)
         control = jax.vmap(control_cost, in_axes=(0, None))(
             theta_t, task.control_weight
@@ -194,14 +203,16 @@ def make_batch(task: EpisodicTask, samples: Samples) -> Batch:
     )
 
 
-def update(learner: Learner, task: EpisodicTask, state, params):
+def update(learner: Learner, task: EpisodicTask, state, params, rollout_sharding=None):
     """One learning update: ask, batched rollouts, tell, noiseless evaluation.
+
+    ``rollout_sharding``: see :func:`make_batch`.
 
     Returns:
         ``(state, StepInfo)``.
     """
     state, samples = learner.ask(state, params)
-    batch = make_batch(task, samples)
+    batch = make_batch(task, samples, rollout_sharding)
     state, extra = learner.tell(state, params, batch)
     n_valid = jnp.sum(batch.valid)
     mean_cost = jnp.sum(jnp.where(batch.valid, batch.cost, 0.0)) / jnp.maximum(
@@ -216,15 +227,18 @@ def update(learner: Learner, task: EpisodicTask, state, params):
     return state, info
 
 
-def make_run(learner: Learner, task: EpisodicTask, n_updates: int):
+def make_run(
+    learner: Learner, task: EpisodicTask, n_updates: int, rollout_sharding=None
+):
     """``(state, params) -> (state, StepInfo stacked over n_updates)`` via ``lax.scan``.
 
     Jit and vmap the result at the caller's layer (the runner vmaps over runs).
+    ``rollout_sharding``: see :func:`make_batch`.
     """
 
     def body(state, params):
         def step(s, _):
-            return update(learner, task, s, params)
+            return update(learner, task, s, params, rollout_sharding)
 
         return jax.lax.scan(step, state, None, length=n_updates)
 

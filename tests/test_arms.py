@@ -148,8 +148,8 @@ def test_registry_and_pi2_config_pick_the_thesis_settings():
 
     from omegaconf import OmegaConf
 
-    pi2_yaml = pathlib.Path(__file__).resolve().parents[1] / "configs/algo/pi2.yaml"
-    tuned = OmegaConf.load(pi2_yaml).tuned.reach_1dof.noise
+    root = pathlib.Path(__file__).resolve().parents[1]
+    tuned = OmegaConf.load(root / "configs/tuned/pi2_reach_1dof.yaml").noise
     assert kin_cfg["algo"]["decay"] == 1.0 and kin_cfg["algo"]["noise"] == tuned
     task = envs.make_task("door", **door_cfg["task"])
     assert task.spec.n_dof == 14 and task.spec.n_steps == 1000

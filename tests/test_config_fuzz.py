@@ -63,7 +63,7 @@ def _leaves(prefix: str, node) -> list[str]:
     if isinstance(node, dict):
         out = []
         for k, v in node.items():
-            if k in ("name", "tuned"):
+            if k in ("name", "per_dof"):
                 continue
             out += _leaves(f"{prefix}.{k}", v)
         return out

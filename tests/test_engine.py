@@ -31,6 +31,7 @@ TWO_DEVICES = textwrap.dedent(
     assert len(jax.devices()) == 2, jax.devices()
     task = kinematic.reach_1dof()
     learner = pi2.make_pi2(pi2.PI2Config(n_rollouts=4), task)
+    learner16 = pi2.make_pi2(pi2.PI2Config(n_rollouts=15, n_reuse=1), task)
     params = pi2.pi2_params(0.1)
     grid = engine.stack_params([pi2.pi2_params(0.05), pi2.pi2_params(0.2)])
     out = {}
@@ -38,10 +39,13 @@ TWO_DEVICES = textwrap.dedent(
         kw = dict(seed=3, updates=3, devices=devices)
         res = engine.run_batched(learner, task, params, runs=4, **kw)
         g = engine.run_batched(learner, task, grid, runs=1, grid=True, **kw)
+        one = engine.run_batched(learner16, task, params, runs=1, **kw)
         out[name] = {
             "curve": res.curve.tolist(),
             "theta": res.theta.tolist(),
             "grid_curve": g.curve.tolist(),
+            "one_run_curve": one.curve.tolist(),
+            "rollout_split": engine.rollout_sharding(devices, 1) is not None,
             "devices": len(res.final.state.theta.sharding.device_set),
             "grid_devices": len(g.final.state.theta.sharding.device_set),
         }
@@ -73,6 +77,11 @@ def test_two_devices_give_the_numbers_of_one():
     # a grid point per device: XLA vectorises a batch of 1 and of 2 grid
     # points differently, which moves the last bit of a few sums
     np.testing.assert_allclose(two["grid_curve"], one["grid_curve"], rtol=1e-14)
+    # runs = 1: the 16 roll-outs of each update are split over both devices;
+    # sums over roll-outs are reduced across them (rounding only)
+    assert two["rollout_split"] and not one["rollout_split"]
+    np.testing.assert_allclose(two["one_run_curve"], one["one_run_curve"], rtol=1e-12)
+    assert two["one_run_curve"][0][-1] < two["one_run_curve"][0][0]
     curve = np.asarray(two["curve"])
     assert curve.shape == (4, 4) and np.all(curve[:, -1] < curve[:, 0])
 

@@ -65,7 +65,7 @@ def test_cli_happy_path_writes_metrics_and_plots(tmp_path):
     assert m["task"] == "reach_1dof" and m["algo"] == "pi2" and m["runs"] == 2
     assert len(m["learning_curve"]) == 7 and m["rollouts"][-1] == 6 * 15
     assert m["learning_curve"][-1] < m["learning_curve"][0]
-    tuned = OmegaConf.load(ROOT / "configs/algo/pi2.yaml").tuned.reach_1dof.noise
+    tuned = OmegaConf.load(ROOT / "configs/tuned/pi2_reach_1dof.yaml").noise
     assert m["config"]["algo"]["noise"] == tuned  # the per-task tuned default
     for png in ("learning_curve.png", "trajectory.png"):
         assert (out / png).stat().st_size > 1000

@@ -1,6 +1,6 @@
 # GPOMDP / policy-gradient theorem, time-dependent optimal baseline, eqs 5.10-5.13.
-# noise and lr default to the values tuned per task (below; viapoint_ndof per
-# DOF count as viapoint_ndof_dof<d>), as the thesis tuned both per algorithm
+# noise and lr: these defaults, or the values tuned per task in
+# configs/tuned/gpomdp_<task>.yaml (viapoint_ndof per DOF count), as the thesis tuned both per algorithm
 # and task (6.4). Redo the tuning: python -m experiments.reproduce tune, or
 # pijax-run -m +sweep=tune_viapoint algo=gpomdp.
 name: gpomdp
@@ -11,13 +11,5 @@ per_block: true         # fd / enac: one regression per DOF (block-diagonal Fish
 score: projected        # per-step score: projected (eq. 5.9, M_t eps_t / sigma^2) or parameter
 cost_to_go: average     # eq. 5.10: average (R_i = 1/(N-i) sum r, thesis) or sum
 decay: 1.0              # noise annealing sigma * decay^n
-tuned:  # python -m experiments.repro.tune_all <task> [task.dof=d]: grid of
-        # configs/sweep/tune_viapoint*.yaml, preset lab2010, 1 run x 200 updates,
-        # score: area under the log-cost curve (results/tuning/*.json).
-  reach_1dof: {noise: 0.3, lr: 1.0e-4}
-  viapoint_1dof: {noise: 0.3, lr: 1.0e-6}
-  viapoint_ndof: {noise: 0.003, lr: 1.0e-6}  # untuned DOF counts (50): the 10-DOF values
-  viapoint_ndof_dof2: {noise: 0.03, lr: 1.0e-5}
-  viapoint_ndof_dof10: {noise: 0.003, lr: 1.0e-6}
-noise: ${oc.select:algo.tuned.${task.name}_dof${oc.select:task.dof,0}.noise,${oc.select:algo.tuned.${task.name}.noise,0.1}}
-lr: ${oc.select:algo.tuned.${task.name}_dof${oc.select:task.dof,0}.lr,${oc.select:algo.tuned.${task.name}.lr,1.0e-7}}
+noise: 0.1
+lr: 1.0e-7

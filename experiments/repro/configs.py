@@ -1,7 +1,7 @@
 """Task and algorithm configs through Hydra's compose, and the tuning grids.
 
 The settings are exactly those of ``pijax-run`` (``configs/config.yaml``, the
-task and algorithm groups with their per-task ``tuned`` values). The tuning
+task and algorithm groups, the per-task tuned values of ``configs/tuned/``). The tuning
 grids have one source, ``configs/sweep/tune_*.yaml``: Hydra's multirun reads
 their ``hydra.sweeper.params``, and :func:`grid` reads the same entries.
 """

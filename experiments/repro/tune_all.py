@@ -1,7 +1,7 @@
 """``python -m experiments.repro.tune_all TASK [overrides] [--algos a,b]``: tune
 every algorithm (or those listed) on one task (the grids of ``configs/sweep``), write
-``results/tuning/<task>[_dof<d>]_<algo>.json`` and print the values to paste
-under ``tuned:`` in ``configs/algo/<algo>.yaml``."""
+``results/tuning/<task>[_dof<d>]_<algo>.json`` and print the values to put
+in ``configs/tuned/<algo>_<task>.yaml``."""
 
 from __future__ import annotations
 

@@ -1,0 +1,9 @@
+# @package algo
+# reinforce on gap_jump: tuned values, applied through the root config's
+# defaults list (optional tuned: ${algo}_${task}); command-line overrides win.
+# python -m experiments.repro.tune_all <task> [task.dof=d]: grid of
+# configs/sweep/tune_viapoint*.yaml, preset lab2010, 1 run x 200 updates,
+# score: area under the log-cost curve (results/tuning/*.json).
+# 2 runs x 100 roll-outs of lr 1e-4..1e-7
+noise: 0.3
+lr: 1.0e-7
