@@ -35,7 +35,7 @@ from pijax.policy_gradient import (
     PGConfig,
     make_gradient_learner,
     returns,
-    scores,
+    summed_scores,
     valid_weights,
     weighted_lstsq,
 )
@@ -56,7 +56,7 @@ def _regress(score: jax.Array, R: jax.Array, w: jax.Array) -> jax.Array:
 def enac_direction(batch: Batch, ctx: EstimatorContext) -> jax.Array:
     """The eNAC natural gradient ``w = F^-1 grad J``, ``[D, B]`` (eq. 5.16)."""
     w, _ = valid_weights(batch)
-    score = jnp.sum(scores(batch, ctx), axis=1)  # [K, D, B], eq. 5.9 summed
+    score = summed_scores(batch, ctx)  # [K, D, B], eq. 5.9 summed
     R = returns(batch)
     K, D, B = score.shape
     if ctx.per_block:

@@ -23,7 +23,7 @@ from pijax.policy_gradient import (
     EstimatorContext,
     PGConfig,
     make_gradient_learner,
-    perturbation,
+    perturbations,
     returns,
     valid_weights,
     weighted_lstsq,
@@ -34,7 +34,7 @@ from pijax.task import EpisodicTask
 def fd_gradient(batch: Batch, ctx: EstimatorContext) -> jax.Array:
     """The FD regression estimate of ``grad_theta J``, ``[D, B]`` (section 5.1)."""
     w, n = valid_weights(batch)
-    dtheta = perturbation(batch.eps, ctx.onset)  # [K, D, B]
+    dtheta = perturbations(batch, ctx)  # [K, D, B]
     R = returns(batch)
     dJ = R - jnp.sum(w * R) / n  # centring == offset column
     dth = dtheta - jnp.sum(w[:, None, None] * dtheta, axis=0) / n

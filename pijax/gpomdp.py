@@ -27,8 +27,7 @@ from pijax.policy_gradient import (
     PGConfig,
     costs_to_go,
     make_gradient_learner,
-    optimal_baseline,
-    scores,
+    scores_times,
     valid_weights,
 )
 from pijax.task import EpisodicTask
@@ -37,11 +36,9 @@ from pijax.task import EpisodicTask
 def gpomdp_gradient(batch: Batch, ctx: EstimatorContext) -> jax.Array:
     """The GPOMDP estimate of ``grad_theta E[R]``, ``[D, B]`` (eqs 5.10-5.13)."""
     w, n = valid_weights(batch)
-    psi = scores(batch, ctx)  # [K, N, D, B]
     S = costs_to_go(batch, ctx.cost_to_go == "average")  # [K, N], eq. 5.10
-    b = optimal_baseline(psi, S, w)  # eq. 5.13, [N, D, B]
-    terms = psi * (S[:, :, None, None] - b)  # eq. 5.11
-    return jnp.sum(w[:, None, None] * jnp.sum(terms, axis=1), axis=0) / n
+    terms = scores_times(batch, ctx, S, w)  # eqs 5.11, 5.13 baseline, [K, D, B]
+    return jnp.sum(w[:, None, None] * terms, axis=0) / n
 
 
 def make_gpomdp(config: PGConfig, task: EpisodicTask) -> Learner:

@@ -69,13 +69,16 @@ import jax.numpy as jnp
 import optax
 
 from pijax.exploration import (
+    HELD_MODES,
     NOISE_MODES,
     annealed_sigma,
+    make_held_sampler,
     make_sampler,
     most_active_mask,
+    noise_pattern,
 )
-from pijax.learner import Batch, Learner, Samples
-from pijax.task import EpisodicTask
+from pijax.learner import Batch, HeldNoise, Learner, Samples
+from pijax.task import EpisodicTask, constant_basis
 
 SCORES = ("projected", "parameter")
 COSTS_TO_GO = ("average", "sum")
@@ -105,6 +108,11 @@ class PGConfig:
             ``fd`` ignores it (it regresses on the perturbation).
         cost_to_go: ``gpomdp`` only: ``"average"``, eq. 5.10's
             ``R_i = 1/(N - i) sum_{j >= i} r_j``, or ``"sum"``.
+        structured: take the structured-noise fast path where it applies
+            (held noise mode, a task with a constant basis), as PI2 does:
+            the estimators then work on ``[K, N, D]`` coefficients and
+            ``[K, D, B]`` draws, never on ``[K, N, D, B]`` tensors. ``False``
+            forces the reference path; both give the same estimate.
     """
 
     n_rollouts: int = 15
@@ -113,6 +121,7 @@ class PGConfig:
     per_block: bool = True
     score: str = "projected"
     cost_to_go: str = "average"
+    structured: bool = True
 
     def __post_init__(self):
         if self.n_rollouts < 2:
@@ -205,6 +214,8 @@ class EstimatorContext(NamedTuple):
         sigma: ``[D, B]`` exploration std of this batch.
         onset: ``[N, D, B]`` static mask of the steps that introduce noise.
         per_block, score, cost_to_go: see :class:`PGConfig`.
+        basis: the task's constant ``g_t: [N, D, B]`` on the fast path (the
+            batch then holds ``held`` and ``forcing``), else ``None``.
     """
 
     theta: jax.Array
@@ -213,6 +224,7 @@ class EstimatorContext(NamedTuple):
     per_block: bool
     score: str = "projected"
     cost_to_go: str = "average"
+    basis: jax.Array | None = None
 
 
 # --------------------------------------------------------------------------
@@ -280,6 +292,67 @@ def scores(batch: Batch, ctx: EstimatorContext) -> jax.Array:
     if ctx.score == "projected":
         return projected_scores(batch.basis, batch.eps, ctx.sigma)
     return step_scores(batch.eps, ctx.onset, ctx.sigma)
+
+
+def _coefficients(batch: Batch, ctx: EstimatorContext) -> jax.Array:
+    # fast path: M_t eps_t = g_t c_t with c_t = (f_t - g_t^T theta) / g_t^T g_t,
+    # f_t the roll-out's own forcing; [K, N, D]
+    g = ctx.basis
+    gg = jnp.sum(g * g, axis=-1)
+    ge = batch.forcing - jnp.einsum("ndb,db->nd", g, ctx.theta)
+    return jnp.where(gg > 0, ge / jnp.where(gg > 0, gg, 1.0), 0.0)
+
+
+def summed_scores(batch: Batch, ctx: EstimatorContext) -> jax.Array:
+    """``sum_t psi_t`` of :func:`scores`, ``[K, D, B]`` (both paths).
+
+    On the fast path the projected score sums as ``sum_t g_t c_t / sigma^2``
+    and the parameter score as ``z [the draw acts] / sigma^2``: the onset of a
+    held draw is one step, where its pattern is 1.
+    """
+    if ctx.basis is None:
+        return jnp.sum(scores(batch, ctx), axis=1)
+    if ctx.score == "projected":
+        c = _coefficients(batch, ctx)
+        return jnp.einsum("knd,ndb->kdb", c, ctx.basis) / ctx.sigma**2
+    return perturbations(batch, ctx) / ctx.sigma**2
+
+
+def scores_times(
+    batch: Batch, ctx: EstimatorContext, value: jax.Array, w: jax.Array
+) -> jax.Array:
+    """GPOMDP's ``sum_t psi_t (value_t - b_t)`` per roll-out, ``[K, D, B]``.
+
+    ``value: [K, N]`` (the costs-to-go of eq. 5.10), ``w: [K]`` valid weights;
+    ``b_t`` is :func:`optimal_baseline` of each component's per-step score
+    (eq. 5.13). The fast path keeps everything per ``[K, N, D]``: the projected
+    score ``g_t c_t`` has the baseline ``<c^2 value> / <c^2>`` in every basis
+    component; a held draw's parameter score acts at its onset step only.
+    """
+    if ctx.basis is None:
+        psi = scores(batch, ctx)  # [K, N, D, B]
+        b = optimal_baseline(psi, value, w)  # [N, D, B]
+        return jnp.sum(psi * (value[:, :, None, None] - b), axis=1)
+    if ctx.score == "projected":
+        c = _coefficients(batch, ctx)  # [K, N, D]
+        b = optimal_baseline(c, value[:, :, None], w)  # [N, D]
+        terms = c * (value[:, :, None] - b)
+        return jnp.einsum("knd,ndb->kdb", terms, ctx.basis) / ctx.sigma**2
+    z = perturbations(batch, ctx)  # [K, D, B]
+    v_on = jnp.einsum("kn,ndb->kdb", value, ctx.onset)  # value at the onset step
+    b = optimal_baseline(z, v_on, w)
+    return z * (v_on - b) / ctx.sigma**2
+
+
+def perturbations(batch: Batch, ctx: EstimatorContext) -> jax.Array:
+    """:func:`perturbation` of the batch, ``[K, D, B]`` (both paths).
+
+    On the fast path the held draw itself, where it acts at all.
+    """
+    if ctx.basis is None:
+        return perturbation(batch.eps, ctx.onset)
+    acts = jnp.sum(ctx.onset, axis=0) > 0
+    return jnp.where(acts, batch.held.centre - ctx.theta + batch.held.z, 0.0)
 
 
 def perturbation(eps: jax.Array, onset: jax.Array) -> jax.Array:
@@ -376,9 +449,17 @@ def make_gradient_learner(
     activation = jnp.asarray(task.activation)
     shape = task.spec.theta_shape
     onset = noise_onset(config.noise_mode, activation)
-    sample = make_sampler(config.noise_mode, activation)  # built once
     make_opt = OPTIMIZERS[config.optimizer]
     K = config.n_rollouts
+    basis = constant_basis(task)
+    fast = config.structured and config.noise_mode in HELD_MODES and basis is not None
+    if fast:  # held draws [K, D, B] (module doc of pijax.pi2)
+        held = make_held_sampler(config.noise_mode, activation)
+        pattern = jnp.asarray(noise_pattern(config.noise_mode, activation))
+        basis = jnp.asarray(basis, activation.dtype)
+    else:
+        basis = None
+        sample_eps = make_sampler(config.noise_mode, activation)  # built once
 
     def sigma(state, params):
         return annealed_sigma(
@@ -392,14 +473,25 @@ def make_gradient_learner(
 
     def ask(state: PGState, params: PGParams):
         key, sub = jax.random.split(state.key)
-        eps = sample(sub, sigma(state, params), K)
-        samples = Samples(theta_t=state.theta + eps, eps=eps)
+        if fast:
+            z = held(sub, sigma(state, params), K)
+            centre = jnp.broadcast_to(state.theta, z.shape)
+            samples = Samples(None, None, HeldNoise(centre, z), pattern)
+        else:
+            eps = sample_eps(sub, sigma(state, params), K)
+            samples = Samples(theta_t=state.theta + eps, eps=eps)
         return state._replace(key=key), samples
 
     def tell(state: PGState, params: PGParams, batch: Batch):
         sig = broadcast_sigma(sigma(state, params), shape).astype(activation.dtype)
         ctx = EstimatorContext(
-            state.theta, sig, onset, config.per_block, config.score, config.cost_to_go
+            state.theta,
+            sig,
+            onset,
+            config.per_block,
+            config.score,
+            config.cost_to_go,
+            basis,
         )
         grad = estimator(batch, ctx)
         grad = jnp.where(jnp.isfinite(grad), grad, 0.0)

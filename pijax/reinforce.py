@@ -23,7 +23,7 @@ from pijax.policy_gradient import (
     make_gradient_learner,
     optimal_baseline,
     returns,
-    scores,
+    summed_scores,
     valid_weights,
 )
 from pijax.task import EpisodicTask
@@ -32,7 +32,7 @@ from pijax.task import EpisodicTask
 def reinforce_gradient(batch: Batch, ctx: EstimatorContext) -> jax.Array:
     """The REINFORCE estimate of ``grad_theta E[R]``, ``[D, B]`` (eqs 5.4-5.5)."""
     w, n = valid_weights(batch)
-    score = jnp.sum(scores(batch, ctx), axis=1)  # [K, D, B]
+    score = summed_scores(batch, ctx)  # [K, D, B]
     R = returns(batch)
     b = optimal_baseline(score, R, w)  # eq. 5.4, [D, B]
     return jnp.sum(w[:, None, None] * (R[:, None, None] - b) * score, axis=0) / n

@@ -329,3 +329,44 @@ def test_sigma_broadcast_matches_sample_eps():
     )
     params = pg_params([0.1, 0.2], 1e-3)
     assert params.noise.shape == (2,)
+
+
+@pytest.mark.parametrize(
+    "make, score, mode",
+    [
+        (make, score, "active_basis")
+        for make in ("reinforce", "gpomdp", "enac", "fd")
+        for score in ("projected", "parameter")
+    ]
+    + [("gpomdp", "parameter", "constant"), ("reinforce", "projected", "constant")],
+)
+def test_fast_path_gives_the_reference_estimate(make, score, mode):
+    # the same draws (the held sampler equals the expanded one bit for bit) give
+    # the same estimate on the [K, N, D, B] path and the held-noise fast path
+    from envs import kinematic
+    from pijax import enac, fd, gpomdp, reinforce
+
+    makers = {
+        "reinforce": reinforce.make_reinforce,
+        "gpomdp": gpomdp.make_gpomdp,
+        "enac": enac.make_enac,
+        "fd": fd.make_fd,
+    }
+    task = kinematic.viapoint_ndof(kinematic.PIJAX2026, dof=2)
+    params = pg_params(0.1, 1e-7)
+    theta0 = task.initial_theta(jax.random.PRNGKey(0))
+    grads = []
+    for structured in (True, False):
+        config = PGConfig(
+            n_rollouts=12, noise_mode=mode, score=score, structured=structured
+        )
+        learner = makers[make](config, task)
+        state = learner.init(jax.random.PRNGKey(1), theta0, params)
+        state, samples = learner.ask(state, params)
+        assert (samples.held is not None) == structured
+        _, info = learner.tell(state, params, make_batch(task, samples))
+        grads.append(np.asarray(info.grad))
+    assert np.abs(grads[1]).max() > 0
+    np.testing.assert_allclose(
+        grads[0], grads[1], rtol=1e-9, atol=1e-12 * np.abs(grads[1]).max()
+    )
