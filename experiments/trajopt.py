@@ -25,6 +25,12 @@ _STATIC = ("derivatives", "box", "max_iterations", "eig_fix", "boxqp_iterations"
 _STATIC += ("mjx_batch_size", "unroll", "line_search")
 
 
+def float64(cfg: dict) -> bool:
+    """Precision of a model-based solve: float64 when the root ``x64`` or the
+    algorithm's ``x64`` (default true in ``configs/algo/``) says so."""
+    return bool(cfg.get("x64", False) or (cfg.get("algo") or {}).get("x64", False))
+
+
 def timed(fn, *args):
     """Call ``fn(*args)`` twice (the first compiles); returns
     ``(result, first_call_s, second_call_s)``."""
@@ -118,7 +124,7 @@ def run(cfg, out_dir) -> dict:
 
     Args:
         cfg: full resolved config (``DictConfig`` or dict) with ``task``,
-            ``algo``, ``x64``.
+            ``algo``, ``x64`` (float64 when it or ``algo.x64`` is true).
         out_dir: run directory.
 
     Returns:
@@ -132,7 +138,7 @@ def run(cfg, out_dir) -> dict:
     plain = _plain(cfg)
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    if plain.get("x64", False):
+    if float64(plain):
         jax.config.update("jax_enable_x64", True)
     task_cfg, algo_cfg = dict(plain["task"]), dict(plain["algo"])
     task = envs.make_task(task_cfg["name"], **task_cfg)
@@ -153,6 +159,7 @@ def run(cfg, out_dir) -> dict:
         "final_cost": float(res.cost),
         "iterations": iterations,
         "converged": status == 0,
+        "precision": jnp.dtype(dtype).name,
         "status": STATUS_NAMES[status],
         "wall_time_s": wall_s,
         "compile_and_first_solve_s": compile_s,

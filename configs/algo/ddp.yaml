@@ -1,5 +1,9 @@
 # DDP: second-order dynamics terms (thesis eq. 2.92 with eqs 2.44-2.46).
 name: ddp
+x64: true                   # float64 (as crocoddyl); false: float32 unless the root
+                            #   x64=true. float32 stalls 1.2e-5 (pendulum) and 3.2e-5
+                            #   (cartpole ilqr) above the optimum, where float32 cannot
+                            #   measure the decreases left (README, DDP family)
 max_iterations: 200
 derivatives: mjx_autodiff   # autodiff | mjx_autodiff | native_fd (first order only)
 box: boxqp                  # none | boxqp (Tassa 2014) | clamp_step (thesis Table 8.1)

@@ -1,5 +1,9 @@
 # iLQG: first-order dynamics + control/state-dependent noise terms (thesis eqs 8.6-8.7).
 name: ilqg
+x64: true                   # float64 (as crocoddyl); false: float32 unless the root
+                            #   x64=true. float32 stalls 1.2e-5 (pendulum) and 3.2e-5
+                            #   (cartpole ilqr) above the optimum, where float32 cannot
+                            #   measure the decreases left (README, DDP family)
 max_iterations: 200
 derivatives: native_fd      # autodiff | mjx_autodiff | native_fd (first order only)
 box: boxqp                  # none | boxqp (Tassa 2014) | clamp_step (thesis Table 8.1)
