@@ -72,8 +72,12 @@ def psd_part(S):
     return (V * jnp.maximum(d, 0.0)) @ V.T
 
 
-def q_terms(lin_t: Linearization, Vx, Vxx, expansion: Expansion):
-    """Eq. 2.89 at one step: ``(Qx, Qu, Qxx, Qux, Quu)`` from ``V_{k+1}``."""
+def q_terms(lin_t: Linearization, Vx, Vxx, expansion: Expansion, newton=1.0):
+    """Eq. 2.89 at one step: ``(Qx, Qu, Qxx, Qux, Quu)`` from ``V_{k+1}``.
+
+    ``newton`` multiplies the second-order dynamics and noise terms (F, L, Z
+    and M, N, G): 1 for the full expansion, 0 for its Gauss-Newton model.
+    """
     A, B = lin_t.fx, lin_t.fu
     Qx = lin_t.lx + mv(A.T, Vx)
     Qu = lin_t.lu + mv(B.T, Vx)
@@ -83,7 +87,7 @@ def q_terms(lin_t: Linearization, Vx, Vxx, expansion: Expansion):
     Quu = lin_t.luu + mm(B.T, VB)
     if expansion.dynamics_order >= 2:
         # F, L, Z of eqs 2.44-2.46: sum_j V_x,j times the Hessian of step j.
-        w = Vx[:, None, None]
+        w = (newton * Vx)[:, None, None]
         Qxx = Qxx + jnp.sum(w * lin_t.fxx, axis=0)
         Qux = Qux + jnp.sum(w * lin_t.fxu, axis=0).T
         Quu = Quu + jnp.sum(w * lin_t.fuu, axis=0)
@@ -98,9 +102,10 @@ def q_terms(lin_t: Linearization, Vx, Vxx, expansion: Expansion):
         Quu = Quu + jnp.einsum("ipa,ij,jpb->ab", cu, Vxx, cu)  # Z~, eq. 2.56; H, 8.6
         if expansion.noise_order >= 2:
             # M, N, G of eqs 2.70-2.80: (V_xx c) contracted with d^2 c.
-            Qxx = Qxx + jnp.einsum("ip,ipab->ab", Sc, lin_t.cxx)
-            Qux = Qux + jnp.einsum("ip,ipab->ba", Sc, lin_t.cxu)
-            Quu = Quu + jnp.einsum("ip,ipab->ab", Sc, lin_t.cuu)
+            Sc2 = newton * Sc
+            Qxx = Qxx + jnp.einsum("ip,ipab->ab", Sc2, lin_t.cxx)
+            Qux = Qux + jnp.einsum("ip,ipab->ba", Sc2, lin_t.cxu)
+            Quu = Quu + jnp.einsum("ip,ipab->ab", Sc2, lin_t.cuu)
     return Qx, Qu, Qxx, Qux, Quu
 
 
@@ -123,6 +128,7 @@ def backward_pass(
     use_boxqp: bool = False,
     boxqp_iterations: int = 25,
     unroll: int = 1,
+    newton=1.0,
 ) -> BackwardResult:
     """Reverse scan over ``T`` steps from ``V_T = h`` (thesis Table 8.1).
 
@@ -137,19 +143,22 @@ def backward_pass(
         eig_fix: apply the thesis's eigenvalue fix to ``Q_uu``.
         use_boxqp: solve the box-QP for ``k`` (bounded problems).
         unroll: ``lax.scan`` unroll factor (fewer loop trips on CPU).
+        newton: weight ``[]`` of the second-order terms (1: the expansion's
+            own; 0: its Gauss-Newton model in the same trace, so that a batch
+            can mix both without running two passes).
     """
     per_step = lin._replace(hx=None, hxx=None)
 
     def body(carry, inp):
         Vx, Vxx, dV, ok = carry
         lin_t, u, kw = inp
-        Qx, Qu, Qxx, Qux, Quu = q_terms(lin_t, Vx, Vxx, expansion)
+        Qx, Qu, Qxx, Qux, Quu = q_terms(lin_t, Vx, Vxx, expansion, newton)
         m = Qu.shape[0]
         H = Quu + mu * jnp.eye(m, dtype=Quu.dtype)  # crocoddyl's control reg.
         if eig_fix:
             H = eigen_fix(H, lam)
-        H = 0.5 * (H + H.T)
-        if use_boxqp:
+        if use_boxqp:  # (the Cholesky alone reads the lower triangle only)
+            H = 0.5 * (H + H.T)
             qp = box_qp(H, Qu, lower - u, upper - u, kw, n_iterations=boxqp_iterations)
             k, free = qp.x, qp.free
             # Clamped directions get zero feedback (Tassa 2014 sec. III-B).
@@ -157,18 +166,26 @@ def backward_pass(
             K = -jnp.where(free[:, None], K, 0.0)
             ok_t = ok_t & chol_solve(H, Qu[:, None])[1]
         else:
-            free = jnp.ones_like(Qu, dtype=bool)
+            free = None  # all free: set after the scan
             # thesis 2.91, k and K in one solve: -H^-1 [Q_u | Q_ux]
             kK, ok_t = chol_solve(H, jnp.concatenate([Qu[:, None], Qux], axis=1))
             k, K = -kK[:, 0], -kK[:, 1:]
         # Value update with the same H as the gains (thesis eq. 8.7 for the
         # minimiser of the regularised model; exact also for the box-QP's k).
-        Hk = mv(H, k)
         KtQux = mm(K.T, Qux)
-        Vx_new = Qx + mv(K.T, Hk + Qu) + mv(Qux.T, k)
-        Vxx_new = Qxx + quad(K, H, K) + KtQux + KtQux.T
+        if use_boxqp:
+            Hk = mv(H, k)
+            Vx_new = Qx + mv(K.T, Hk + Qu) + mv(Qux.T, k)
+            Vxx_new = Qxx + quad(K, H, K) + KtQux + KtQux.T
+            kHk = jnp.sum(k * Hk)
+        else:
+            # H k = -Q_u and H K = -Q_ux (eq. 2.91) substituted: the same
+            # update with three products fewer.
+            Vx_new = Qx + mv(Qux.T, k)
+            Vxx_new = Qxx + KtQux
+            kHk = -jnp.sum(k * Qu)
         Vxx_new = 0.5 * (Vxx_new + Vxx_new.T)
-        dV_new = dV + jnp.stack([jnp.sum(k * Qu), 0.5 * jnp.sum(k * Hk)])
+        dV_new = dV + jnp.stack([jnp.sum(k * Qu), 0.5 * kHk])
         out = (k, K, Vx, Vxx, free, Qu)
         return (Vx_new, Vxx_new, dV_new, ok & ok_t), out
 
@@ -176,6 +193,8 @@ def backward_pass(
     (Vx0, Vxx0, dV, ok), (k, K, Vx, Vxx, free, Qu) = jax.lax.scan(
         body, init, (per_step, U, k_warm), reverse=True, unroll=unroll
     )
+    if free is None:
+        free = jnp.ones_like(Qu, dtype=bool)
     Vx = jnp.concatenate([Vx0[None], Vx], axis=0)
     Vxx = jnp.concatenate([Vxx0[None], Vxx], axis=0)
     ok = ok & jnp.all(jnp.isfinite(k)) & jnp.all(jnp.isfinite(K))

@@ -384,7 +384,7 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
             problem, X, U, params, expansion, config.derivatives, config.mjx_batch_size
         )
 
-    def backward(lin, U, mu, k_warm, expansion=expansion):
+    def backward(lin, U, mu, k_warm, newton):
         return backward_pass(
             lin,
             U,
@@ -398,39 +398,39 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
             use_boxqp=use_boxqp,
             boxqp_iterations=config.boxqp_iterations,
             unroll=config.unroll,
+            newton=newton,
         )
 
     # Safeguard of the second-order variants: where the full expansion has no
     # positive-definite H at this mu (far from the optimum the dynamics'
     # curvature times a large V_x makes the local model unbounded below), the
     # iteration takes the Gauss-Newton model (the second-order terms dropped:
-    # iLQR's, or iLQG's for sddp) before mu is raised.
-    newton = expansion.dynamics_order > 1 or expansion.noise_order > 1
-    gauss_newton = Expansion(1, min(expansion.noise_order, 1))
-
-    def attempt(lin, U, mu, k_warm):
-        bwd = backward(lin, U, mu, k_warm)
-        if not newton:
-            return bwd
-        return jax.lax.cond(
-            bwd.ok,
-            lambda: bwd,
-            lambda: backward(lin, U, mu, k_warm, gauss_newton),
-        )
+    # iLQR's, or iLQG's for sddp) before mu is raised. The model is a weight in
+    # one trace (``newton``), so under ``vmap`` a batch runs one backward pass
+    # per attempt, not both models every time.
+    second_order = expansion.dynamics_order > 1 or expansion.noise_order > 1
 
     def regularised_backward(lin, U, mu, delta, k_warm):
-        """Backward pass, raising ``mu`` until every ``Q_uu + mu I`` is PD."""
+        """Backward pass, raising ``mu`` until every ``Q_uu + mu I`` is PD
+        (at each ``mu`` the full model first, then its Gauss-Newton model)."""
+        one = jnp.ones((), dtype)
 
-        def again(c):
-            return ~c[2].ok & (c[0] <= sp.mu_max)
+        def again(c):  # the Gauss-Newton model is tried at every mu tried
+            gn_left = (c[2] == 1) if second_order else jnp.zeros((), bool)
+            return ~c[3].ok & ((c[0] <= sp.mu_max) | gn_left)
 
         def retry(c):
-            mu, delta = _mu_up(c[0], c[1], sp)
-            return mu, delta, attempt(lin, U, mu, k_warm)
+            mu, delta, w, _ = c
+            raise_mu = (w == 0) if second_order else jnp.ones((), bool)
+            mu_u, delta_u = _mu_up(mu, delta, sp)
+            mu = jnp.where(raise_mu, mu_u, mu)
+            delta = jnp.where(raise_mu, delta_u, delta)
+            w = (1 - w) if second_order else w
+            return mu, delta, w, backward(lin, U, mu, k_warm, w)
 
-        return jax.lax.while_loop(
-            again, retry, (mu, delta, attempt(lin, U, mu, k_warm))
-        )
+        c0 = (mu, delta, one, backward(lin, U, mu, k_warm, one))
+        mu, delta, _, bwd = jax.lax.while_loop(again, retry, c0)
+        return mu, delta, bwd
 
     def init(x0, U0) -> _State:
         U0 = jnp.clip(U0, lower, upper) if clip else U0
