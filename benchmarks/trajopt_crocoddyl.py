@@ -54,11 +54,10 @@ from pijax.trajopt import (  # noqa: E402
     linearize,
     make_batch_solver,
     make_solver,
-    rollout,
     solver_params,
     trajectory_cost,
 )
-from pijax.trajopt.solver import _forward  # noqa: E402
+from pijax.trajopt.solver import _forward, _machinery  # noqa: E402
 
 T = 100
 RTOL = 1e-6
@@ -71,6 +70,20 @@ def _best_time(fn, reps):
         t0 = time.perf_counter()
         fn()
         best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _best_times(fns: dict, reps: int) -> dict:
+    """Best of ``reps`` for each function, taken in turns (round robin), so a
+    change of machine load hits every contender alike."""
+    for fn in fns.values():
+        fn()
+    best = dict.fromkeys(fns, np.inf)
+    for _ in range(reps):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - t0)
     return best
 
 
@@ -89,50 +102,67 @@ class Croc:
         return self.solver
 
 
-def _profile(task, variant, x0, sp, batch_size, reps):
-    """Time the parts of one iteration, one problem and ``batch_size`` vmapped."""
+def _in_jit(fn, args, reps=20):
+    """Seconds per call of ``fn(*args)`` inside one jitted loop of ``reps`` calls
+    (no dispatch); each call depends on the last through a zero-size nudge of
+    ``args[0]`` and every output is used, so XLA can neither hoist nor drop it."""
+
+    def looped(args):
+        def body(_, c):
+            first, rest = args[0], args[1:]
+            first = jax.tree.map(lambda a: a + c * 1e-300, first)
+            out = fn(first, *rest)
+            used = sum(jnp.sum(leaf) for leaf in jax.tree.leaves(out))
+            return c + 0.0 * used
+
+        return jax.lax.fori_loop(0, reps, body, jnp.zeros(()))
+
+    f = jax.jit(looped)
+    return _best_time(lambda: jax.block_until_ready(f(args)), 3) / reps
+
+
+def _profile(task, variant, x0s, sp):
+    """Where one iteration's time goes: its parts, for one problem and for
+    ``len(x0s)`` vmapped, timed inside jit (:func:`_in_jit`)."""
     p, params = task.problem, task.params
+    config = SolverConfig(variant, max_iterations=200)
     e = VARIANTS[variant]
-    U = jnp.zeros((T, 2))
-    X = rollout(p, x0, U, params)
     inf = jnp.full(2, jnp.inf)
-    lin = linearize(p, X, U, params, e)
-    alphas = sp.alphas
+    init, body = _machinery(p, config, params, sp, x0s.dtype)
+    U = jnp.zeros((T, 2))
 
-    def lin_f(X, U):
-        return linearize(p, X, U, params, e)
+    def start(x0):  # the state after one iteration: a typical nominal
+        return body(init(x0, U))
 
-    def bwd_f(lin, U):
-        return backward_pass(lin, U, 0.0, 0.0, -inf, inf, U, e)
+    states = jax.jit(jax.vmap(start))(x0s)
+    bwds = jax.vmap(lambda s: backward_pass(s.lin, s.U, 0.0, 0.0, -inf, inf, s.U, e))(
+        states
+    )
 
-    def ls_f(X, U, k, K):
-        def trial(a):
-            Xn, Un = _forward(p, X, U, k, K, a, params, -inf, inf, False)
-            return Xn, Un
+    def iteration(U, s):
+        return body(s._replace(U=U, done=jnp.zeros((), bool)))
 
-        return jax.vmap(trial)(alphas)
-
-    def roll_f(X, U, k, K):  # one trial of the sequential line search
-        Xn, Un = _forward(p, X, U, k, K, 1.0, params, -inf, inf, False)
+    def trial(k, s):
+        Xn, Un = _forward(p, s.X, s.U, k, s.K, 1.0, params, -inf, inf, False)
         return trajectory_cost(p, Xn, Un, params)
 
-    bwd = bwd_f(lin, U)
     parts = {
-        "linearize": (lin_f, (X, U)),
-        "backward pass": (bwd_f, (lin, U)),
-        "one line-search trial": (roll_f, (X, U, bwd.k, bwd.K)),
-        f"{alphas.shape[0]} trials in parallel": (ls_f, (X, U, bwd.k, bwd.K)),
+        "whole iteration": (iteration, lambda s, b: (s.U, s)),
+        "linearize": (
+            lambda U, X: linearize(p, X, U, params, e),
+            lambda s, b: (s.U, s.X),
+        ),
+        "backward pass": (
+            lambda U, lin: backward_pass(lin, U, 0.0, 0.0, -inf, inf, U, e),
+            lambda s, b: (s.U, s.lin),
+        ),
+        "one line-search trial": (trial, lambda s, b: (b.k, s)),
     }
     rows = []
-    for name, (fn, args) in parts.items():
-        one = jax.jit(fn)
-        many = jax.jit(jax.vmap(fn))
-        bargs = jax.tree.map(
-            lambda a: jnp.broadcast_to(a, (batch_size,) + a.shape), args
-        )
-        t1 = _best_time(lambda f=one, a=args: jax.block_until_ready(f(*a)), reps)
-        tb = _best_time(lambda f=many, a=bargs: jax.block_until_ready(f(*a)), reps)
-        rows.append((name, t1, tb))
+    for name, (fn, pick) in parts.items():
+        one = pick(*jax.tree.map(lambda a: a[0], (states, bwds)))
+        many = pick(states, bwds)
+        rows.append((name, _in_jit(fn, one), _in_jit(jax.vmap(fn), many)))
     return rows
 
 
@@ -159,12 +189,12 @@ def main(argv=None) -> int:
     ref = crocs[0].solve()
     croc_it, croc_cost = ref.iter, ref.cost
     croc_costs = np.array([c.solve().cost for c in crocs])
-    t_cr = _best_time(lambda: crocs[0].solve(), args.reps)
-    t_crb = _best_time(lambda: [c.solve() for c in crocs], max(1, args.reps // 2))
+    croc_its = np.array([c.solve().iter for c in crocs])
     print(
         f"crocoddyl DDP: {croc_it} iterations from x0 = {X0[0]}, cost "
-        f"{croc_cost:.10f}; {1e3 * t_cr:.3f} ms per solve, {args.problems} "
-        f"problems one by one {1e3 * t_crb:.2f} ms"
+        f"{croc_cost:.10f}; {args.problems} problems: iterations median "
+        f"{int(np.median(croc_its))} max {int(croc_its.max())} total "
+        f"{int(croc_its.sum())}"
     )
 
     ok, summary = True, {}
@@ -184,22 +214,31 @@ def main(argv=None) -> int:
             STATUS_NAMES[s]: int(np.sum(np.asarray(out.status) == s))
             for s in np.unique(np.asarray(out.status))
         }
-        t_pj = _best_time(
-            lambda f=solver: jax.block_until_ready(f(Xb[0], U0, task.params, sp)),
+        single = _best_times(
+            {
+                "croc": lambda: crocs[0].solve(),
+                "pijax": lambda f=solver: jax.block_until_ready(
+                    f(Xb[0], U0, task.params, sp)
+                ),
+            },
+            4 * args.reps,
+        )
+        many = _best_times(
+            {
+                "croc": lambda: [c.solve() for c in crocs],
+                "batched": lambda f=batch: jax.block_until_ready(
+                    f(Xb, U0, task.params, sp).cost
+                ),
+                "loop": lambda f=solver: [
+                    jax.block_until_ready(f(x, U0, task.params, sp)) for x in Xb
+                ],
+            },
             args.reps,
         )
-        t_pjb = _best_time(
-            lambda f=batch: jax.block_until_ready(f(Xb, U0, task.params, sp).cost),
-            max(1, args.reps // 2),
-        )
+        t_cr, t_pj = single["croc"], single["pijax"]
+        t_crb, t_pjb, t_loop = many["croc"], many["batched"], many["loop"]
         t_vmap = _best_time(
             lambda f=vmapped: jax.block_until_ready(f(Xb, U0, task.params, sp)),
-            1,
-        )
-        t_loop = _best_time(
-            lambda f=solver: [
-                jax.block_until_ready(f(x, U0, task.params, sp)) for x in Xb
-            ],
             1,
         )
         it = np.asarray(out.iterations)
@@ -220,11 +259,12 @@ def main(argv=None) -> int:
                 f"{croc_costs[i]:.8f} (tight pijax {float(best.cost[i]):.8f})"
             )
         print(
-            f"  one problem {1e3 * t_pj:.3f} ms (x{t_pj / t_cr:.2f} crocoddyl); "
-            f"{args.problems} batched {1e3 * t_pjb:.2f} ms (x{t_pjb / t_crb:.2f} "
-            f"crocoddyl one by one, x{t_pjb / t_loop:.2f} a pijax loop of "
-            f"{1e3 * t_loop:.1f} ms; a plain vmap, all problems to the slowest "
-            f"one's count, {1e3 * t_vmap:.1f} ms)"
+            f"  one problem {1e3 * t_pj:.3f} ms (x{t_pj / t_cr:.2f} crocoddyl's "
+            f"{1e3 * t_cr:.3f} ms); {args.problems} batched {1e3 * t_pjb:.2f} ms "
+            f"(x{t_pjb / t_crb:.2f} crocoddyl one by one, {1e3 * t_crb:.2f} ms; "
+            f"x{t_pjb / t_loop:.2f} a pijax loop of {1e3 * t_loop:.1f} ms; a "
+            f"plain vmap, all problems to the slowest one's count, "
+            f"{1e3 * t_vmap:.1f} ms)"
         )
         ok &= bool(croc_agree.all() or variant == "ddp") and bool(self_agree.all())
         ok &= bool(croc_agree[0])
@@ -236,12 +276,11 @@ def main(argv=None) -> int:
             t_pjb / t_loop,
         )
         if args.profile:
-            for name, t1, tb in _profile(
-                task, variant, Xb[0], sp, args.problems, args.reps
-            ):
+            for name, t1, tb in _profile(task, variant, Xb, sp):
                 print(
-                    f"  profile {name:28s} one {1e3 * t1:7.3f} ms, "
-                    f"{args.problems} vmapped {1e3 * tb:8.3f} ms"
+                    f"  profile {name:22s} one {1e3 * t1:7.3f} ms, "
+                    f"{args.problems} vmapped {1e3 * tb:7.3f} ms "
+                    f"({1e3 * tb / args.problems:.4f} ms a problem)"
                 )
 
     il, dd = summary["ilqr"], summary["ddp"]

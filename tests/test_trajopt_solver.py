@@ -428,3 +428,43 @@ def test_solver_config_refuses_bad_values_in_one_line(key, value):
     with pytest.raises(ValueError, match=key) as err:
         SolverConfig(**{key: value})
     assert "\n" not in str(err.value)
+
+
+def test_newton_weight_zero_is_the_gauss_newton_pass_and_one_the_full_one():
+    """The fallback model of ddp / sddp (a weight in one trace) equals the
+    first-order pass at 0; at 1 the second-order terms change the gains."""
+    task = unicycle(horizon=5)  # curved dynamics: ddp's F, L, Z are non-zero
+    noisy = dataclasses.replace(_sin_noise_problem(), horizon=5)  # M, N, G
+    cases = [
+        (task.problem, task.params, jnp.asarray(task.x0), Expansion(2, 0)),
+        (noisy, {}, jnp.full(1, 0.2), Expansion(2, 2)),
+    ]
+
+    def bwd(problem, params, X, U, expansion, **kw):
+        lin = linearize(problem, X, U, params, expansion)
+        inf = jnp.full(problem.n_control, jnp.inf)
+        return backward_pass(lin, U, 0.1, 0.0, -inf, inf, U, expansion, **kw)
+
+    for problem, params, x0, full in cases:
+        gauss_newton = Expansion(1, min(full.noise_order, 1))
+        U = 0.3 * jnp.ones((problem.horizon, problem.n_control))
+        args = (problem, params, rollout(problem, x0, U, params), U)
+        a = bwd(*args, full, newton=jnp.zeros(()))
+        b = bwd(*args, gauss_newton)
+        np.testing.assert_allclose(a.k, b.k, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(a.K, b.K, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(a.Vxx, b.Vxx, rtol=1e-12, atol=1e-14)
+        assert not np.allclose(bwd(*args, full).K, b.K, atol=1e-6)
+
+
+def test_model_based_algorithms_default_to_float64():
+    from omegaconf import OmegaConf
+
+    from experiments.run import CONFIGS
+    from experiments.trajopt import float64
+
+    for name in ("ilqr", "ilqg", "ddp", "sddp"):
+        algo = OmegaConf.to_container(OmegaConf.load(CONFIGS / "algo" / f"{name}.yaml"))
+        assert float64({"x64": False, "algo": algo}), name
+        assert not float64({"x64": False, "algo": {**algo, "x64": False}}), name
+        assert float64({"x64": True, "algo": {**algo, "x64": False}}), name
