@@ -15,8 +15,11 @@ solve); times per solve of one problem, of ``--problems`` problems batched
 (pijax ``make_batch_solver``: vmapped, each problem only as long as it needs;
 a plain ``vmap`` of the solver for reference) and solved one by one
 (crocoddyl, and a Python loop of single pijax solves), and their ratios.
-``--profile`` also times the parts of one iteration. The last line holds the
-numbers to compare across machines.
+Contenders are timed in turns (best of ``--reps``), and a loop one by one
+counts each problem's best time (their sum), so that machine load inflates
+the references no more than pijax. ``--profile`` also times the parts of one
+iteration inside jit, for one problem and for the batch vmapped. The last
+line holds the numbers to compare across machines.
 
 Exit status: 1 when crocoddyl is missing or a final cost disagrees.
 """
@@ -102,6 +105,22 @@ class Croc:
         return self.solver
 
 
+class _OneByOne:
+    """Solve problems one by one, keeping each problem's best time: under
+    load the sum of these bests is closer to the quiet time of the loop than
+    the best of whole loops (one long loop rarely runs undisturbed)."""
+
+    def __init__(self, solves):
+        self.solves = solves
+        self.best = np.full(len(solves), np.inf)
+
+    def __call__(self):
+        for i, fn in enumerate(self.solves):
+            t0 = time.perf_counter()
+            fn()
+            self.best[i] = min(self.best[i], time.perf_counter() - t0)
+
+
 def _in_jit(fn, args, reps=20):
     """Seconds per call of ``fn(*args)`` inside one jitted loop of ``reps`` calls
     (no dispatch); each call depends on the last through a zero-size nudge of
@@ -139,22 +158,22 @@ def _profile(task, variant, x0s, sp):
         states
     )
 
-    def iteration(U, s):
-        return body(s._replace(U=U, done=jnp.zeros((), bool)))
+    def iteration(lin, s):  # (everything in an iteration depends on lin)
+        return body(s._replace(lin=lin, done=jnp.zeros((), bool)))
 
     def trial(k, s):
         Xn, Un = _forward(p, s.X, s.U, k, s.K, 1.0, params, -inf, inf, False)
         return trajectory_cost(p, Xn, Un, params)
 
     parts = {
-        "whole iteration": (iteration, lambda s, b: (s.U, s)),
+        "whole iteration": (iteration, lambda s, b: (s.lin, s)),
         "linearize": (
             lambda U, X: linearize(p, X, U, params, e),
             lambda s, b: (s.U, s.X),
         ),
-        "backward pass": (
-            lambda U, lin: backward_pass(lin, U, 0.0, 0.0, -inf, inf, U, e),
-            lambda s, b: (s.U, s.lin),
+        "backward pass": (  # (U enters the box-QP only: nudge lin)
+            lambda lin, U: backward_pass(lin, U, 0.0, 0.0, -inf, inf, U, e),
+            lambda s, b: (s.lin, s.U),
         ),
         "one line-search trial": (trial, lambda s, b: (b.k, s)),
     }
@@ -223,20 +242,27 @@ def main(argv=None) -> int:
             },
             4 * args.reps,
         )
+        croc_loop = _OneByOne([c.solve for c in crocs])
+        pijax_loop = _OneByOne(
+            [
+                lambda f=solver, x=x: jax.block_until_ready(f(x, U0, task.params, sp))
+                for x in Xb
+            ]
+        )
         many = _best_times(
             {
-                "croc": lambda: [c.solve() for c in crocs],
+                "croc": croc_loop,
                 "batched": lambda f=batch: jax.block_until_ready(
                     f(Xb, U0, task.params, sp).cost
                 ),
-                "loop": lambda f=solver: [
-                    jax.block_until_ready(f(x, U0, task.params, sp)) for x in Xb
-                ],
+                "loop": pijax_loop,
             },
             args.reps,
         )
         t_cr, t_pj = single["croc"], single["pijax"]
-        t_crb, t_pjb, t_loop = many["croc"], many["batched"], many["loop"]
+        t_pjb = many["batched"]
+        # the loops' sums of per-problem bests (<= their best whole loops)
+        t_crb, t_loop = croc_loop.best.sum(), pijax_loop.best.sum()
         t_vmap = _best_time(
             lambda f=vmapped: jax.block_until_ready(f(Xb, U0, task.params, sp)),
             1,
@@ -261,9 +287,10 @@ def main(argv=None) -> int:
         print(
             f"  one problem {1e3 * t_pj:.3f} ms (x{t_pj / t_cr:.2f} crocoddyl's "
             f"{1e3 * t_cr:.3f} ms); {args.problems} batched {1e3 * t_pjb:.2f} ms "
-            f"(x{t_pjb / t_crb:.2f} crocoddyl one by one, {1e3 * t_crb:.2f} ms; "
-            f"x{t_pjb / t_loop:.2f} a pijax loop of {1e3 * t_loop:.1f} ms; a "
-            f"plain vmap, all problems to the slowest one's count, "
+            f"(x{t_pjb / t_crb:.2f} crocoddyl one by one, {1e3 * t_crb:.2f} ms, "
+            f"best loop {1e3 * many['croc']:.2f} ms; x{t_pjb / t_loop:.2f} a pijax "
+            f"loop of {1e3 * t_loop:.1f} ms, best loop {1e3 * many['loop']:.1f} "
+            f"ms; a plain vmap, all problems to the slowest one's count, "
             f"{1e3 * t_vmap:.1f} ms)"
         )
         ok &= bool(croc_agree.all() or variant == "ddp") and bool(self_agree.all())
