@@ -158,15 +158,11 @@ def _profile(task, variant, x0s, sp):
         states
     )
 
-    def iteration(lin, s):  # (everything in an iteration depends on lin)
-        return body(s._replace(lin=lin, done=jnp.zeros((), bool)))
-
     def trial(k, s):
         Xn, Un = _forward(p, s.X, s.U, k, s.K, 1.0, params, -inf, inf, False)
         return trajectory_cost(p, Xn, Un, params)
 
     parts = {
-        "whole iteration": (iteration, lambda s, b: (s.lin, s)),
         "linearize": (
             lambda U, X: linearize(p, X, U, params, e),
             lambda s, b: (s.U, s.X),
@@ -303,7 +299,9 @@ def main(argv=None) -> int:
             t_pjb / t_loop,
         )
         if args.profile:
-            for name, t1, tb in _profile(task, variant, Xb, sp):
+            t1, tb = t_pj / int(one.iterations), t_vmap / int(it.max())
+            rows = [("an iteration (solve)", t1, tb)]  # vmap: slowest's count
+            for name, t1, tb in rows + _profile(task, variant, Xb, sp):
                 print(
                     f"  profile {name:22s} one {1e3 * t1:7.3f} ms, "
                     f"{args.problems} vmapped {1e3 * tb:7.3f} ms "
