@@ -1,5 +1,9 @@
 # DDP: second-order dynamics terms (thesis eq. 2.92 with eqs 2.44-2.46).
 name: ddp
+x64: true                   # float64 (as crocoddyl); false: float32 unless the root
+                            #   x64=true. float32 stalls 1.2e-5 (pendulum) and 3.2e-5
+                            #   (cartpole ilqr) above the optimum, where float32 cannot
+                            #   measure the decreases left (README, DDP family)
 max_iterations: 200
 derivatives: mjx_autodiff   # autodiff | mjx_autodiff | native_fd (first order only)
 box: boxqp                  # none | boxqp (Tassa 2014) | clamp_step (thesis Table 8.1)
@@ -9,7 +13,7 @@ mu_init: 0.0                # control regulariser H = Q_uu + mu I (crocoddyl)
 mu_min: 1.0e-6
 mu_max: 1.0e10
 mu_factor: 1.6              # delta_0 of the Tassa 2012 mu schedule
-alphas: null                # null: 2^-k, k = 0..9 (crocoddyl's); tried in parallel
+alphas: null                # null: 2^-k, k = 0..9 (crocoddyl's), largest first
 accept_ratio: 0.1           # accept a real decrease >= this fraction of the expected
 tol_fun: null               # converged: expected reduction <= tol_fun |J| at mu <= mu_min
 tol_grad: null              #   and max |Q_u| <= tol_grad (null: 1e-9, 1e-6 in float64;
