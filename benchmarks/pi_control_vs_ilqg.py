@@ -10,7 +10,12 @@
    risk-sensitive Riccati answer as gamma varies, and the refusal of a gamma
    that violates eq. 4.58.
 
-Usage: ``python benchmarks/pi_control_vs_ilqg.py [--samples 512] [--iterations 60]``
+Printed last, for both swing-ups, measured in this run: the acceptance numbers
+of pi_control against iLQG (cost ratio, terminal error, final effective sample
+size, wall-time ratio of the compiled solves).
+
+Usage: ``python benchmarks/pi_control_vs_ilqg.py [--samples K] [--iterations N]``
+(default: ``configs/algo/pi_control.yaml``)
 """
 
 from __future__ import annotations
@@ -50,7 +55,7 @@ def timed(fn, *args):
     return out, wall
 
 
-def compare(task_name, samples, iterations):
+def compare(task_name, samples=None, iterations=None):
     cfg = _cfg([f"task={task_name}", "algo=ilqg"])
     task = envs.make_task(task_name, **cfg["task"])
     x0, U0 = jnp.asarray(task.x0, float), task.initial_controls(jnp.result_type(float))
@@ -63,15 +68,19 @@ def compare(task_name, samples, iterations):
         f"{task.terminal_error(np.asarray(res.X)):.4f}  iterations {it:4d}  rollouts "
         f"{it * n_alpha:7d}  wall {t_ilqg:7.2f} s"
     )
-    pcfg = _cfg([f"task={task_name}", "algo=pi_control", f"algo.samples={samples}"])
-    pcfg["algo"]["iterations"] = iterations
+    over = [f"task={task_name}", "algo=pi_control"]
+    over += [] if samples is None else [f"algo.samples={samples}"]
+    over += [] if iterations is None else [f"algo.iterations={iterations}"]
+    pcfg = _cfg(over)
+    samples, iterations = pcfg["algo"]["samples"], pcfg["algo"]["iterations"]
     ctl, params = pic_runner.build(pcfg["algo"], task)
     solve = jax.jit(lambda k: ctl.solve(k, x0, U0, params, iterations))
     (state, info), t_pi = timed(solve, jax.random.PRNGKey(0))
     X = np.asarray(rollout(task.problem, x0, state.U, task.params))
+    err = task.terminal_error(X)
     print(
         f"{task_name:9s} pi_control: cost {float(info.cost[-1]):10.4f}  terminal error "
-        f"{task.terminal_error(X):.4f}  iterations {iterations:4d}  rollouts "
+        f"{err:.4f}  iterations {iterations:4d}  rollouts "
         f"{iterations * samples:7d}  wall {t_pi:7.2f} s  final ESS "
         f"{float(info.ess[-1]):.1f}"
     )
@@ -81,10 +90,18 @@ def compare(task_name, samples, iterations):
         f"{task_name:9s} ratio pi_control / ilqg: cost {cost_ratio:.2f}x, "
         f"wall {t_pi / t_ilqg:.2f}x, rollouts {rollout_ratio:.0f}x"
     )
+    return {
+        "cost": cost_ratio,
+        "error": err,
+        "ess": float(info.ess[-1]),
+        "wall": t_pi / t_ilqg,
+    }
 
 
-def passive_vs_iterative(samples, iterations):
+def passive_vs_iterative(samples=None, iterations=None):
     cfg = _cfg(["task=pendulum", "algo=pi_control"])
+    samples = samples or cfg["algo"]["samples"]
+    iterations = iterations or cfg["algo"]["iterations"]
     task = envs.make_task("pendulum", **cfg["task"])
     x0, U0 = jnp.asarray(task.x0, float), task.initial_controls(jnp.result_type(float))
     for mode in ("passive", "iterative"):
@@ -150,13 +167,31 @@ def risk_sensitivity(samples):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--samples", type=int, default=512)
-    ap.add_argument("--iterations", type=int, default=60)
+    ap.add_argument("--samples", type=int, default=None)
+    ap.add_argument("--iterations", type=int, default=None)
     args = ap.parse_args()
-    for name in ("pendulum", "cartpole"):
-        compare(name, args.samples, args.iterations)
+    # issue 11's acceptance: cost ratio, terminal error [rad or state norm], ESS,
+    # wall ratio
+    limits = {"pendulum": 1.2, "cartpole": 1.5}
+    rows = {n: compare(n, args.samples, args.iterations) for n in limits}
     passive_vs_iterative(args.samples, args.iterations)
     risk_sensitivity(16384)
+    print(
+        "acceptance (pi_control / ilqg, this run; limits: cost 1.2x pendulum, "
+        "1.5x cart-pole, terminal error < 0.05, ESS >= 10, wall <= 5x)"
+    )
+    for n, r in rows.items():
+        ok = (
+            r["cost"] <= limits[n]
+            and r["error"] < 0.05
+            and r["ess"] >= 10
+            and r["wall"] <= 5
+        )
+        print(
+            f"{n:9s} cost ratio {r['cost']:.3f}x  terminal error {r['error']:.4f}  "
+            f"final ESS {r['ess']:.1f}  wall ratio {r['wall']:.2f}x  "
+            f"{'met' if ok else 'NOT met'}"
+        )
 
 
 if __name__ == "__main__":

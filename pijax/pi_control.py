@@ -286,6 +286,8 @@ class ControlAffine(NamedTuple):
     q: object  # (x, t) -> []
     R: jax.Array  # [m, m]
     C: object | None  # (x, t) -> [n, p] disturbance, or None
+    G0: jax.Array  # [n, m] G at x0
+    C0: jax.Array | None  # [n, p] C at x0, or None
 
 
 def control_affine(problem, params, x0, key, disturbance=None) -> ControlAffine:
@@ -314,22 +316,48 @@ def control_affine(problem, params, x0, key, disturbance=None) -> ControlAffine:
     def q(x, t):
         return problem.cost(x, zero, t, params)
 
-    R = jax.hessian(lambda u: problem.cost(x0, u, 0, params))(zero)
     ks = jax.random.split(key, 4)
-    for i in range(2):
-        x = x0 + 0.3 * jax.random.normal(ks[2 * i], x0.shape, x0.dtype)
-        u = jax.random.normal(ks[2 * i + 1], (m,), x0.dtype)
-        lin = step(x, zero, 0) + dt * (G(x, 0) @ u)
-        err = float(jnp.max(jnp.abs(step(x, u, 0) - lin)))
-        scale = 1.0 + float(jnp.max(jnp.abs(lin)))
+    xs = jnp.stack(
+        [x0 + 0.3 * jax.random.normal(ks[2 * i], x0.shape, x0.dtype) for i in range(2)]
+    )
+    us = jnp.stack([jax.random.normal(ks[2 * i + 1], (m,), x0.dtype) for i in range(2)])
+
+    @jax.jit
+    def probe(xs, us):
+        """Everything the checks need in one compiled call, tracing the step
+        twice (differentiating an MJX step op by op costs tens of seconds):
+        ``R`` at ``x0`` and, at each point, ``G`` and the exact and the
+        control-affine next state and the full and the split cost."""
+        R = jax.hessian(lambda u: problem.cost(x0, u, 0, params))(zero)
+
+        def at(x, u):
+            def f(v):
+                y = step(x, v, 0)
+                return y, y
+
+            Gdt, base = jax.jacfwd(f, has_aux=True)(zero)  # G dt and step(x, 0)
+            split = q(x, 0) + 0.5 * u @ R @ u
+            cost = problem.cost(x, u, 0, params)
+            return Gdt / dt, step(x, u, 0), base + Gdt @ u, cost, split
+
+        return R, jax.vmap(at)(xs, us)
+
+    # x0 first (only its G is used), then the two test points
+    R, (Gs, nxt, lin, c_full, c_split) = probe(
+        jnp.concatenate([x0[None], xs]), jnp.concatenate([zero[None], us])
+    )
+    G0 = Gs[0]
+    nxt, lin, c_full, c_split = jax.device_get((nxt, lin, c_full, c_split))
+    for i in (1, 2):
+        err = float(np.max(np.abs(nxt[i] - lin[i])))
+        scale = 1.0 + float(np.max(np.abs(lin[i])))
         if not err <= 1e-5 * scale:
             raise ValueError(
                 f"dynamics are not control-affine (error {err:.3g}); "
                 "path-integral control needs dx = (f(x) + G(x) u) dt (eq. 4.2)"
             )
-        c_full = problem.cost(x, u, 0, params)
-        c_err = float(jnp.abs(c_full - q(x, 0) - 0.5 * u @ R @ u))
-        if not c_err <= 1e-6 * (1.0 + abs(float(c_full))):
+        c_err = float(np.abs(c_full[i] - c_split[i]))
+        if not c_err <= 1e-6 * (1.0 + abs(float(c_full[i]))):
             raise ValueError(
                 f"cost is not q(x) + 1/2 u^T R u (error {c_err:.3g}); eq. 4.3 required"
             )
@@ -340,7 +368,8 @@ def control_affine(problem, params, x0, key, disturbance=None) -> ControlAffine:
         C = lambda x, t: disturbance(x, zero, t, params)  # noqa: E731
     elif problem.noise is not None:
         C = lambda x, t: problem.noise(x, zero, t, params)  # noqa: E731
-    return ControlAffine(step, G, q, R, C)
+    C0 = None if C is None else jax.jit(lambda x: C(x, 0))(x0)
+    return ControlAffine(step, G, q, R, C, G0, C0)
 
 
 def actuated_rows(G0, rtol: float = 1e-9) -> tuple[int, ...]:
@@ -367,9 +396,15 @@ def control_covariance(G, R_inv, C, gamma):
 
 def check_risk_condition(ca: ControlAffine, x0, params: PIControlParams):
     """Refuse settings that violate eq. 4.58 (``lambda H_s > 0`` on the range of
-    G) or whose disturbance does not enter through the control channels."""
-    G = ca.G(x0, 0)
-    C = ca.C(x0, 0)
+    G) or whose disturbance does not enter through the control channels.
+
+    ``x0=None``: at the state the split was made at (``ca.G0``, ``ca.C0``, no
+    new work); otherwise ``G`` and ``C`` are evaluated there in one compiled
+    call."""
+    if x0 is None:
+        G, C = ca.G0, ca.C0
+    else:
+        G, C = jax.jit(lambda x: (ca.G(x, 0), ca.C(x, 0)))(jnp.asarray(x0, float))
     resid = float(jnp.max(jnp.abs(G @ (jnp.linalg.pinv(G) @ C) - C)))
     if resid > 1e-8 * (1.0 + float(jnp.max(jnp.abs(C)))):
         raise ValueError(
@@ -434,7 +469,7 @@ def make_pi_control(
     ca = control_affine(problem, params_problem, x0, jax.random.PRNGKey(0), disturbance)
     if config.risk_sensitive and ca.C is None:
         raise ValueError("risk_sensitive needs a disturbance matrix (problem.noise)")
-    G0 = np.asarray(ca.G(x0, 0))
+    G0 = np.asarray(ca.G0)
     rows = actuated_rows(G0)
     T, m, dt = problem.horizon, problem.n_control, problem.dt
     R_inv = jnp.linalg.inv(ca.R)
@@ -507,7 +542,7 @@ def make_pi_control(
             raise ValueError(f"U0 must be [{T}, {m}], got {U0.shape}")
         V0 = U0
         if risk and params is not None:
-            sig = control_covariance(ca.G(x0, 0), R_inv, ca.C(x0, 0), params.gamma)
+            sig = control_covariance(ca.G0, R_inv, ca.C0, params.gamma)
             V0 = U0 @ (sig @ ca.R).T
         return PIControlState(U0, V0, key, jnp.zeros((), jnp.int32))
 
@@ -599,8 +634,9 @@ def make_pi_control(
         )
         return X, U
 
-    def check(params: PIControlParams, x_init=x0):
-        """Refuse, before any work, settings that violate eq. 4.58."""
+    def check(params: PIControlParams, x_init=None):
+        """Refuse, before any work, settings that violate eq. 4.58 (at
+        ``x_init``; None: the ``x0`` the controller was built for)."""
         pi_control_params(*(float(v) for v in params))
         auto = float(params.h) > 0 or float(params.ess) > 0
         if config.knot_spacing and not auto:
@@ -614,6 +650,6 @@ def make_pi_control(
                     "risk_sensitive needs the path-integral temperature (h = 0, "
                     "ess = 0): lambda M = Sigma (thesis eq. 4.58) ties it to the noise"
                 )
-            check_risk_condition(ca, jnp.asarray(x_init, float), params)
+            check_risk_condition(ca, x_init, params)
 
     return PIController(config, init, update, solve, mpc, check, rows)
