@@ -232,6 +232,43 @@ def test_non_affine_dynamics_and_bad_numbers_are_refused():
         pc.PIControlConfig(plan_weights="per_step")
 
 
+def test_split_is_read_in_one_compiled_call_and_still_refuses():
+    """G(x0) of a state-dependent control-affine system against its closed form;
+    a non-quadratic control cost and a disturbance outside the range of G are
+    still refused (the checks moved into one compiled probe)."""
+
+    def f(x, u, t, p):  # x' = [x1, -sin x0 + (1 + x0^2) u]
+        return jnp.stack([x[1], -jnp.sin(x[0]) + (1.0 + x[0] ** 2) * u[0]])
+
+    def prob(cost, noise=None):
+        return Problem(
+            dynamics=f,
+            cost=cost,
+            terminal_cost=lambda x, p: x @ x,
+            n_state=2,
+            n_control=1,
+            horizon=T,
+            dt=DT,
+            noise=noise,
+        )
+
+    x0 = jnp.array([0.7, -0.2])
+    quad = lambda x, u, t, p: x @ x + 0.5 * 3.0 * u @ u  # noqa: E731
+    ca = pc.control_affine(prob(quad), None, x0, jax.random.PRNGKey(0))
+    np.testing.assert_allclose(np.asarray(ca.G0), [[0.0], [1.49]], rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(ca.R), [[3.0]], rtol=1e-6)
+    quartic = lambda x, u, t, p: x @ x + u[0] ** 4 + 0.5 * u @ u  # noqa: E731
+    with pytest.raises(ValueError, match="q\\(x\\)"):
+        pc.control_affine(prob(quartic), None, x0, jax.random.PRNGKey(0))
+    off_range = lambda x, u, t, p: jnp.array([[0.3], [0.0]])  # noqa: E731
+    cfg = pc.PIControlConfig(n_samples=16, risk_sensitive=True)
+    ctl = pc.make_pi_control(cfg, prob(quad, off_range), None, x0)
+    with pytest.raises(ValueError, match="control channels"):
+        ctl.check(pc.pi_control_params(0.1, gamma=8.0))
+    with pytest.raises(ValueError, match="control channels"):
+        ctl.check(pc.pi_control_params(0.1, gamma=8.0), jnp.zeros(2))
+
+
 def test_nan_samples_get_zero_weight_and_are_counted():
     prob = Problem(
         dynamics=lambda x, u, t, p: u,
