@@ -61,7 +61,7 @@ def compare(task_name, samples=None, iterations=None):
     x0, U0 = jnp.asarray(task.x0, float), task.initial_controls(jnp.result_type(float))
     solver, sp = trajopt_runner.build(cfg["algo"], task)
     res, t_ilqg = timed(solver, x0, U0, task.params, sp)
-    n_alpha = len(cfg["algo"]["alphas"])
+    n_alpha = int(np.shape(sp.alphas)[0])  # rollouts: at most one per step size
     it = int(res.iterations)
     print(
         f"{task_name:9s} ilqg      : cost {float(res.cost):10.4f}  terminal error "

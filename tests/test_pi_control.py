@@ -308,15 +308,18 @@ def test_runner_solves_a_pendulum_with_pi_control(tmp_path):
                 "task=pendulum",
                 "task.horizon=30",
                 "algo=pi_control",
-                "algo.samples=32",
+                "algo.samples=80",
                 "algo.iterations=3",
             ],
         )
     cfg = OmegaConf.to_container(cfg, resolve=True)
     m = runner.run(cfg, tmp_path)
-    assert m["rollouts"] == 96 and np.isfinite(m["final_cost"])
+    assert m["rollouts"] == 240 and np.isfinite(m["final_cost"])
     assert len(m["effective_sample_size"]) == 3
-    assert m["final_ess"] == m["effective_sample_size"][-1] > 1.0
+    assert m["final_ess"] == m["effective_sample_size"][-1]
+    np.testing.assert_allclose(
+        m["effective_sample_size"], cfg["algo"]["ess"] * 80, 1e-3
+    )
     assert (tmp_path / "metrics.json").exists() and (
         tmp_path / "trajectories.png"
     ).exists()
