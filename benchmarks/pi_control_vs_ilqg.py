@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import pathlib
 import sys
+import time
 
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
@@ -49,9 +50,14 @@ def _cfg(overrides):
         )
 
 
-def timed(fn, *args):
-    """``(result, seconds of the second, compiled call)``."""
+def timed(fn, *args, repeats=1):
+    """``(result, seconds of the fastest of ``repeats`` compiled calls)`` (the
+    first call compiles; more repeats damp a shared machine's load)."""
     out, _, wall = trajopt_runner.timed(fn, *args)
+    for _ in range(repeats - 1):
+        t0 = time.perf_counter()
+        jax.block_until_ready(fn(*args))
+        wall = min(wall, time.perf_counter() - t0)
     return out, wall
 
 
@@ -60,7 +66,7 @@ def compare(task_name, samples=None, iterations=None):
     task = envs.make_task(task_name, **cfg["task"])
     x0, U0 = jnp.asarray(task.x0, float), task.initial_controls(jnp.result_type(float))
     solver, sp = trajopt_runner.build(cfg["algo"], task)
-    res, t_ilqg = timed(solver, x0, U0, task.params, sp)
+    res, t_ilqg = timed(solver, x0, U0, task.params, sp, repeats=3)
     n_alpha = int(np.shape(sp.alphas)[0])  # rollouts: at most one per step size
     it = int(res.iterations)
     print(
@@ -75,7 +81,7 @@ def compare(task_name, samples=None, iterations=None):
     samples, iterations = pcfg["algo"]["samples"], pcfg["algo"]["iterations"]
     ctl, params = pic_runner.build(pcfg["algo"], task)
     solve = jax.jit(lambda k: ctl.solve(k, x0, U0, params, iterations))
-    (state, info), t_pi = timed(solve, jax.random.PRNGKey(0))
+    (state, info), t_pi = timed(solve, jax.random.PRNGKey(0), repeats=3)
     X = np.asarray(rollout(task.problem, x0, state.U, task.params))
     err = task.terminal_error(X)
     print(

@@ -8,8 +8,10 @@
 # steps) and annealed (lambda_i = lam * decay^(2 i)).
 name: pi_control
 samples: 512            # K sampled trajectories per iteration
-iterations: 120         # 60 -> 120: pendulum 0.403/0.430/0.413 -> 0.380/0.377/0.385 (seeds 0-2,
-                        # with ess 0.025), cart-pole 0.450/0.517/0.430 -> 0.405/0.363/0.311
+iterations: 120         # final cost, seeds 0-2, 60 its (ess 0.04, old) / 100 / 120 (ess 0.025):
+                        # pendulum 0.403/0.430/0.413, 0.396/0.385/0.390, 0.380/0.377/0.385
+                        # (iLQG 0.335); cart-pole 0.450/0.517/0.430, 0.415/0.367/0.314,
+                        # 0.405/0.363/0.311 (iLQG 0.109)
 mode: iterative         # iterative (4.6) | passive (Table 4.1, sample the passive dynamics)
 plan_weights: path      # path (S(tau_0) for every step) | cost_to_go (Table 4.1 literally; biased)
 tuned:
@@ -17,7 +19,7 @@ tuned:
   cartpole: {lam: 0.003}
 lam: ${oc.select:algo.tuned.${task.name}.lam,1.0}   # lambda
 ess: 0.025              # target effective sample size, fraction of samples (0: off);
-                        # 0.04 at 120 iterations: pendulum 0.389/0.411/0.397 (seed 1 > 1.2x iLQG)
+                        # 0.04 (120 iterations): pendulum 0.389/0.411/0.397, seed 1 > 1.2x iLQG
 h: 0.0                  # > 0 (and ess = 0): eq. 6.27-style temperature (max S - min S) / h
 knot_spacing: 10        # smooth exploration: knots every 10 steps (0: white, needs ess or h)
 decay: 0.95             # annealing of lambda per iteration (1: off)
