@@ -8,7 +8,7 @@ mjx / native of the update time. Compilation is excluded (one warm-up call).
 
 Usage::
 
-    python benchmarks/gap_jump_backends.py [--repeats 3] [--duration 1.5]
+    python benchmarks/gap_jump_backends.py [--repeats 3] [--duration 1.0]
 """
 
 from __future__ import annotations
@@ -52,9 +52,10 @@ def measure(physics: str, duration: float, repeats: int) -> dict:
     t_roll, c_roll = _best(lambda: rollouts(samples.theta_t), repeats)
     step = jax.jit(lambda s: update(learner, task, s, params)[1].eval_cost)
     t_update, c_update = _best(lambda: step(state), repeats)
+    servo_steps = task.spec.n_steps * task.substeps  # physics steps per roll-out
     return {
         "batch": batch,
-        "steps_per_s": batch * task.spec.n_steps / t_roll,
+        "steps_per_s": batch * servo_steps / t_roll,
         "update_s": t_update,
         "first_call_s": c_update,
     }
@@ -63,7 +64,7 @@ def measure(physics: str, duration: float, repeats: int) -> dict:
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--duration", type=float, default=1.5, help="movement (s)")
+    p.add_argument("--duration", type=float, default=1.0, help="movement (s)")
     a = p.parse_args(argv)
     print(f"devices: {jax.devices()}; float: {np.dtype(jax.numpy.zeros(()).dtype)}")
     cols = f"{'batch':>5s} {'steps/s':>10s} {'s/update':>9s} {'1st s':>7s}"

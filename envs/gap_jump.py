@@ -15,28 +15,38 @@ in a spline-based trajectory plan for each leg"): per leg, a monotone cubic
 :data:`DEMO_NODES` (stand, crouch, push-off, tuck, landing, stand), mapped to
 hip and knee angles by the leg's inverse kinematics, abduction held at 0, and
 fitted into the 12 DMPs by :func:`pijax.dmp.fit`. The nodes were picked once
-by hand from a uniform random search (500 samples, seed 0, of the ten push-off,
-crouch and tuck numbers of :data:`DEMO_NODES`, each fitted into the DMPs and
-simulated on native physics), as a sample whose jump lands upright with all
-four feet on the far platform, the hind feet 4 mm past its edge and the rear
-of the body still over the gap (nose progress 0.377 m): the jump "barely
-reaches the other side without falling into the gap".
+from a random search (400 samples, seed 2, within +-30 % of each node's range
+around the earlier demonstrations, crouch end ``t_crouch`` in [0.2, 0.3] s),
+each fitted into the DMPs and simulated on native physics, by a rule fixed
+before any learning: among the jumps that land upright, with no roll or yaw
+penalty, all four feet past the far edge and the tail still over the gap (the
+jump "barely reaches the other side without falling into the gap"), the one
+with the smallest forcing term ``a1 sum f^2`` (39; nose progress 0.412 m,
+hind feet 2.8 cm past the edge, tail 0.8 cm short of it).
 
-Cost (thesis eqs 6.34-6.37), ``N`` steps of ``dt``:
+Cost (thesis eqs 6.34-6.37), summed over the ``N = duration / dmp_dt`` DMP
+steps (the thesis absorbs ``dt`` into the weights, Table 6.1):
 
     r_t = r_roll + r_yaw + sum_i (a1 f_i,t^2 + 0.5 a2 theta_i^T theta_i)
     r_roll = 100 (|roll_t| - 0.3)^2 if |roll_t| > 0.3, else 0
     r_yaw  = 100 (|yaw_t| - 0.1)^2  if |yaw_t| > 0.1, else 0
     phi    = 50000 (goal - x_nose(t_N))^2
 
-with ``a1 = 1e-6``, ``a2 = 1e-8``; ``f_i,t`` is DMP ``i``'s forcing term (the
-thesis's "squared acceleration of each DOF") and the parameter term is PI2's
-control cost (``control_weight = a2``). The goal line is not stated in the
-thesis; its initial cost of about 500 = 50000 (0.1 m)^2 (Fig. 6.4b) puts it
-about 10 cm beyond the demonstration's nose, and so do we:
-``goal = gap + goal_beyond``, ``goal_beyond = 0.35`` m (the demonstration's
-nose ends at 0.397 m). Falling into the gap shows as a low ``x_nose`` (the dog
-is caught by a plane 0.25 m below) and, mostly, a large roll or yaw.
+with ``a1 = 1e-6``, ``a2 = 1e-8``; ``f_i,t`` is DMP ``i``'s forcing term in
+the units of eq. 6.1 (the ``tau z'`` equation, rad / s^2 for ``tau = 1`` s;
+about the reference's acceleration, the thesis's "squared acceleration of
+each DOF") and the parameter term is PI2's control cost
+(``control_weight = a2``). Because ``dt`` is absorbed, the weight of every
+running term relative to ``phi`` grows with the number of steps: the DMPs,
+PI2 and the running cost use ``dmp_dt = 10`` ms, the step of the CLMC lab's
+PI2 code, while the PD servo and the physics run at ``dt = 2`` ms on the DMP
+reference interpolated linearly (:func:`servo_reference`); roll and yaw are
+taken at the DMP steps. The goal line is not stated in the thesis; it is put
+where the thesis's learned jump ends, about 15 cm beyond the demonstration's
+nose (Fig. 6.4 caption): ``goal = gap + goal_beyond``, ``goal_beyond = 0.442``
+m (the demonstration's nose ends at 0.432 m). Falling into the gap shows as a
+low ``x_nose`` (the dog is caught by a plane 0.25 m below) and, mostly, a
+large roll or yaw.
 """
 
 from __future__ import annotations
@@ -58,14 +68,15 @@ from pijax.task import RolloutResult, TaskSpec
 # to the hip, in metres, at the node times (s); ``z_stand`` is the standing
 # height. The push-off / tuck / landing numbers are the searched ones.
 DEMO_NODES = {
-    "hind_push": (-0.121, -0.126),
-    "front_push": (-0.034, -0.142),
-    "front_delay": -0.022,  # front legs push this much later than the hind legs
-    "front_crouch": -0.088,
-    "hind_crouch": -0.075,
-    "front_reach": 0.062,
-    "hind_reach": -0.014,
-    "t_push": 0.381,
+    "hind_push": (-0.109, -0.115),
+    "front_push": (-0.049, -0.136),
+    "front_delay": -0.007,  # front legs push this much later than the hind legs
+    "front_crouch": -0.096,
+    "hind_crouch": -0.071,
+    "front_reach": 0.074,
+    "hind_reach": 0.006,
+    "t_push": 0.356,
+    "t_crouch": 0.224,  # end of the crouch, start of the push-off
 }
 
 
@@ -75,6 +86,8 @@ class GapJumpSettings:
 
     Attributes:
         duration, dt: movement duration and servo period (= model timestep).
+        dmp_dt: time step of the DMPs, of PI2 and of the running cost (a
+            multiple of ``dt``); the servo interpolates the DMP reference.
         n_basis, alpha_z, beta_z, alpha_x, formulation: DMP constants.
         physics: ``"native"`` (mujoco.rollout) or ``"mjx"``; nthread: native pool.
         gap: gap width in m; goal_beyond: goal line beyond the far edge, m.
@@ -88,6 +101,7 @@ class GapJumpSettings:
 
     duration: float = 1.0
     dt: float = 0.002
+    dmp_dt: float = 0.01
     n_basis: int = 50
     alpha_z: float = 25.0
     beta_z: float = 6.25
@@ -96,7 +110,7 @@ class GapJumpSettings:
     physics: str = "native"
     nthread: int | None = None
     gap: float = 0.14
-    goal_beyond: float = 0.35
+    goal_beyond: float = 0.442
     start_x: float = -0.13
     kp: float = 30.0
     kd: float = 0.3
@@ -119,6 +133,8 @@ class GapJumpSettings:
             "torque_limit": (self.torque_limit, 1e-9, 1e3),
             "duration": (self.duration, 0.1, 10.0),
             "init_noise": (self.init_noise, 0.0, 1e3),
+            "dt": (self.dt, 1e-4, 0.01),
+            "dmp_dt": (self.dmp_dt, 1e-4, 0.05),
         }
         for key, (v, lo, hi) in checks.items():
             if not (np.isfinite(v) and lo <= v <= hi):
@@ -128,9 +144,20 @@ class GapJumpSettings:
                 f"task.physics must be one of {', '.join(physics.BACKENDS)}, "
                 f"got {self.physics!r}"
             )
+        ratio = self.dmp_dt / self.dt
+        if abs(ratio - round(ratio)) > 1e-6:
+            raise ValueError(
+                f"task.dmp_dt must be a whole multiple of task.dt = {self.dt}, "
+                f"got {self.dmp_dt}"
+            )
 
     def dmp_config(self) -> dmp.DMPConfig:
-        return dmp.config_from(self, 12)
+        return dataclasses.replace(dmp.config_from(self, 12), dt=self.dmp_dt)
+
+    @property
+    def substeps(self) -> int:
+        """Servo (physics) steps per DMP step."""
+        return int(round(self.dmp_dt / self.dt))
 
     @property
     def goal(self) -> float:
@@ -150,12 +177,13 @@ def leg_ik(x, z, knee_sign: float, g: gm.DogGeometry = gm.DOG):
 
 
 def demonstration(settings: GapJumpSettings, nodes=None) -> np.ndarray:
-    """The spline jump ``[N + 1, 12]`` (joint order of :data:`gm.LEGS` x JOINTS)."""
+    """The spline jump ``[N + 1, 12]`` at the DMP step ``settings.dmp_dt``
+    (joint order of :data:`gm.LEGS` x JOINTS)."""
     from scipy.interpolate import PchipInterpolator
 
     p = dict(DEMO_NODES if nodes is None else nodes)
     g = gm.DOG
-    dt = settings.dt
+    dt = settings.dmp_dt
     n = int(round(settings.duration / dt))
     t = np.arange(n + 1) * dt
     tp = p["t_push"]
@@ -163,9 +191,10 @@ def demonstration(settings: GapJumpSettings, nodes=None) -> np.ndarray:
     T = max(settings.duration, tp + 0.55)
     zs = STAND_FOOT_Z
     tf = tp + p["front_delay"]
+    tc = p.get("t_crouch", 0.30)
     times = {
-        "F": [0, 0.15, 0.30, tf, tf + 0.1, tp + 0.25, tp + 0.45, T],
-        "H": [0, 0.15, 0.30, tp, tp + 0.1, tp + 0.25, tp + 0.45, T],
+        "F": [0, tc / 2, tc, tf, tf + 0.1, tp + 0.25, tp + 0.45, T],
+        "H": [0, tc / 2, tc, tp, tp + 0.1, tp + 0.25, tp + 0.45, T],
     }
     stand = (0.0, zs)
     nodes_xz = {
@@ -198,6 +227,15 @@ def demonstration(settings: GapJumpSettings, nodes=None) -> np.ndarray:
         z = PchipInterpolator(times[leg[0]], xz[:, 1])(t)
         q[:, 3 * i + 1], q[:, 3 * i + 2] = leg_ik(x, z, knee_sign, g)
     return q
+
+
+def servo_reference(a: jax.Array, substeps: int) -> jax.Array:
+    """Linear interpolation of DMP samples ``a: [N + 1, D]`` onto the servo
+    steps ``[N * substeps, D]`` (the values at the start of each servo step)."""
+    frac = jnp.arange(substeps, dtype=a.dtype) / substeps  # [S]
+    lo, hi = a[:-1, None], a[1:, None]  # [N, 1, D]
+    out = lo + frac[None, :, None] * (hi - lo)  # [N, S, D]
+    return out.reshape((-1, a.shape[-1]))
 
 
 STAND_FOOT_Z = -0.126  # standing: foot centre 12.6 cm below the hip
@@ -246,7 +284,8 @@ class GapJumpTask:
         self.model = gm.build_model(s.gap, s.torque_limit, s.dt, self.geometry)
         self.dmp = s.dmp_config()
         N, B = self.dmp.n_steps, s.n_basis
-        self.spec = TaskSpec(n_steps=N, n_dof=12, n_basis=B, dt=s.dt)
+        self.spec = TaskSpec(n_steps=N, n_dof=12, n_basis=B, dt=s.dmp_dt)
+        self.substeps = s.substeps  # servo steps per DMP step
         self.demo = demonstration(s)
         self.q_start = self.demo[0].copy()
         self.goal_q = self.q_start.copy()  # a jump ends in the pose it starts in
@@ -260,8 +299,8 @@ class GapJumpTask:
         psi = np.asarray(dmp.activations(self.dmp))
         self.activation = jnp.asarray(np.broadcast_to(psi[:, None], (N, 12, B)))
         self.theta_demo = np.asarray(dmp.fit(self.dmp, self.demo, goal=self.goal_q))
-        self.kp = np.full((N, 12), s.kp)
-        self.kd = np.full((N, 12), s.kd)
+        self.kp = np.full((N * s.substeps, 12), s.kp)
+        self.kd = np.full((N * s.substeps, 12), s.kd)
         self.info = {"gap": s.gap, "goal": s.goal}
 
     # ------------------------------------------------------------ interface
@@ -283,13 +322,15 @@ class GapJumpTask:
         ref = self.reference(theta_t)
         kp = jnp.asarray(self.kp, ref.y.dtype)
         kd = jnp.asarray(self.kd, ref.y.dtype)
-        ctrl = physics.pd_controls(kp, kd, ref.y[:-1], ref.yd[:-1])
+        y, yd = (servo_reference(a, self.substeps) for a in (ref.y, ref.yd))
+        ctrl = physics.pd_controls(kp, kd, y, yd)
         return JumpSim(self.physics.rollout(ctrl).qpos, ref)
 
     def cost_terms(self, sim: JumpSim) -> tuple[jax.Array, jax.Array]:
         """``(q [N], phi [])`` of eqs 6.34-6.37 (parameter cost excluded)."""
         s = self.settings
-        roll, yaw = quat_roll_yaw(sim.qpos[1:, 3:7])
+        at_dmp_steps = sim.qpos[self.substeps :: self.substeps]  # t_1 .. t_N
+        roll, yaw = quat_roll_yaw(at_dmp_steps[:, 3:7])
         r_roll = s.w_roll * jnp.maximum(jnp.abs(roll) - s.roll_max, 0.0) ** 2
         r_yaw = s.w_yaw * jnp.maximum(jnp.abs(yaw) - s.yaw_max, 0.0) ** 2
         q = r_roll + r_yaw + s.a1 * jnp.sum(sim.ref.f**2, axis=-1)  # eq. 6.34
@@ -306,13 +347,13 @@ class GapJumpTask:
         sim = self.simulate(theta)
         qpos = np.asarray(sim.qpos)
         x = np.asarray(nose_x(sim.qpos, self.geometry.body_size[0]))
-        t = np.arange(self.spec.n_steps + 1) * self.spec.dt
+        dt = self.settings.dt
         out = {
-            "t": t,
+            "t": np.arange(len(qpos)) * dt,  # servo steps
             "y": x[:, None],  # nose forward position, m
-            "yd": np.gradient(x, self.spec.dt)[:, None],
+            "yd": np.gradient(x, dt)[:, None],
             "qpos": qpos,
-            "q_ref": np.asarray(sim.ref.y),
+            "q_ref": np.asarray(sim.ref.y),  # at the DMP steps
         }
         out.update(self.info)
         return out

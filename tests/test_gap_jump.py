@@ -48,16 +48,31 @@ def test_leg_ik_inverts_forward_kinematics():
 
 @pytest.mark.slow
 def test_native_and_mjx_give_the_same_initial_cost():
-    """Same model, same controls: the demonstration's cost agrees to 1e-6
-    relative (0.3 s of standing and crouching on four feet, float64)."""
-    costs = {}
+    """Same model, same controls: the whole 1.0 s demonstration (stance,
+    push-off, flight, landing on the far platform) gives the same cost and
+    final nose position on both backends, to 1e-9 relative and 1e-9 m in
+    float64 (measured: ~1e-15; results/gap_jump/README.md)."""
+    out = {}
     for backend in ("native", "mjx"):
-        task = gj.make_gap_jump(physics=backend, **SHORT)
+        task = gj.make_gap_jump(physics=backend)
         theta = task.initial_theta(jax.random.PRNGKey(0))
         cost = jax.jit(functools.partial(noiseless_cost, task))
-        costs[backend] = float(cost(theta))
-    assert np.isfinite(costs["native"])
-    assert costs["mjx"] == pytest.approx(costs["native"], rel=1e-6)
+        sim = jax.jit(task.simulate)(theta)
+        x = gj.nose_x(sim.qpos[-1], task.geometry.body_size[0])
+        out[backend] = float(cost(theta)), float(x)
+    (c_nat, x_nat), (c_mjx, x_mjx) = out["native"], out["mjx"]
+    assert np.isfinite(c_nat) and x_nat > 0.3  # the jump lands on the far side
+    assert c_mjx == pytest.approx(c_nat, rel=1e-9)
+    assert x_mjx == pytest.approx(x_nat, abs=1e-9)
+
+
+def test_servo_reference_interpolates_the_dmp_samples():
+    a = jnp.asarray(np.random.default_rng(0).normal(size=(4, 2)))
+    y = np.asarray(gj.servo_reference(a, 5))
+    assert y.shape == (15, 2)
+    np.testing.assert_allclose(y[::5], np.asarray(a[:-1]), rtol=1e-12)
+    np.testing.assert_allclose(y[2], np.asarray(0.6 * a[0] + 0.4 * a[1]), rtol=1e-12)
+    np.testing.assert_array_equal(np.asarray(gj.servo_reference(a, 1)), a[:-1])
 
 
 def test_cost_matches_eqs_6_34_to_6_37():
@@ -78,7 +93,9 @@ def test_cost_matches_eqs_6_34_to_6_37():
     r_roll, r_yaw = gj.quat_roll_yaw(jnp.asarray(qpos[-1:, 3:7]))
     assert np.allclose([r_roll[0], r_yaw[0]], [roll[0], yaw[0]], atol=1e-9)
     f = np.asarray(sim.ref.f)
-    roll_t, yaw_t = (np.asarray(a) for a in gj.quat_roll_yaw(sim.qpos[1:, 3:7]))
+    S = task.substeps  # roll and yaw at the DMP steps t_1 .. t_N
+    assert S == 5 and qpos.shape[0] == S * f.shape[0] + 1
+    roll_t, yaw_t = (np.asarray(a) for a in gj.quat_roll_yaw(sim.qpos[S::S, 3:7]))
     want = (
         100 * np.maximum(np.abs(roll_t) - 0.3, 0) ** 2
         + 100 * np.maximum(np.abs(yaw_t) - 0.1, 0) ** 2
@@ -105,5 +122,7 @@ def test_bad_settings_name_the_key():
         gj.make_gap_jump(gap=-0.1)
     with pytest.raises(ValueError, match="task.physics"):
         gj.make_gap_jump(physics="gpu")
+    with pytest.raises(ValueError, match="task.dmp_dt"):
+        gj.make_gap_jump(dmp_dt=0.005)
     with pytest.raises(ValueError, match="unknown gap_jump setting"):
         gj.make_gap_jump(gapp=0.1)

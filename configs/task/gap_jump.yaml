@@ -6,13 +6,14 @@
 name: gap_jump
 updates: 19
 physics: native         # native | mjx
-duration: 1.0           # s (not stated in the thesis): 500 steps at 500 Hz
-dt: 0.002
+duration: 1.0           # s (not stated in the thesis)
+dt: 0.002               # servo and physics step: 500 Hz
+dmp_dt: 0.01            # DMP, PI2 and running-cost step (CLMC PI2 code: 10 ms); 100 steps
 n_basis: 50             # thesis: 50 basis functions per DOF
 alpha_x: 4.0
 formulation: ijspeert2013   # g = y0 for a jump: the thesis form degenerates
 gap: 0.14               # m, thesis Fig. 6.5
-goal_beyond: 0.35       # goal line beyond the far edge (m): 10 cm past the demo's nose
+goal_beyond: 0.442      # goal line beyond the far edge (m): 15 cm past the demo's nose
 start_x: -0.13          # body centre; front feet 2.7 cm behind the near edge
 kp: 30.0                # PD gains of every joint (N m/rad, N m s/rad)
 kd: 0.3
