@@ -10,7 +10,9 @@ Each learner is built exactly as the runner builds it (Hydra config
 ``tuned.gap_jump`` entries of ``configs/algo/*.yaml``) and run over ``--runs``
 seeds by :func:`pijax.engine.run_batched`, for 100 roll-outs each (PI2: 10
 for the first update, then 5 reused + 5 new, 19 updates; the others: their
-``rollouts`` per update). Writes into ``--out`` (``results/gap_jump``):
+``rollouts`` per update); PI2 also at each ``--pi2-noise`` std (default 0.1,
+the best final cost of the noise grid on the 10 ms task). Writes into
+``--out`` (``results/gap_jump``):
 
 * ``fig6_4b_learning_curve.png``: mean +- std noiseless cost against roll-outs
   (log x), every learner;
@@ -175,6 +177,13 @@ def main(argv=None) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--frames", type=int, default=8)
     p.add_argument("--out", default="results/gap_jump")
+    p.add_argument(
+        "--pi2-noise",
+        type=float,
+        nargs="*",
+        default=[0.1],
+        help="extra PI2 runs at these exploration stds, beside the configured one",
+    )
     a = p.parse_args(argv)
     if a.runs < 1:
         raise SystemExit("gap_jump: error: --runs must be >= 1")
@@ -184,12 +193,15 @@ def main(argv=None) -> None:
     report = {}
     learned = {}
     task = None
-    for algo in a.algos:
-        task, res, x, wall, cfg = learn(algo, a.runs, a.seed)
+    jobs = [(algo, algo, ()) for algo in a.algos]
+    if "pi2" in a.algos:
+        jobs += [(f"pi2 noise {n:g}", "pi2", (f"algo.noise={n}",)) for n in a.pi2_noise]
+    for label, algo, overrides in jobs:
+        task, res, x, wall, cfg = learn(algo, a.runs, a.seed, overrides)
         curve = res.curve
         final = summary_of([task.metrics(th) for th in res.theta])
-        learned[algo] = res.theta
-        report[algo] = {
+        learned[label] = res.theta
+        report[label] = {
             "config": cfg["algo"],
             "rollouts": x,
             "learning_curve": curve.mean(0),
@@ -200,7 +212,7 @@ def main(argv=None) -> None:
             "final": final,
         }
         print(
-            f"{algo}: cost {curve[:, 0].mean():.0f} -> {curve[:, -1].mean():.0f} "
+            f"{label}: cost {curve[:, 0].mean():.0f} -> {curve[:, -1].mean():.0f} "
             f"(+- {curve[:, -1].std():.0f}), nose progress "
             f"{np.mean(final['nose_progress']):.3f} m, whole body beyond in "
             f"{sum(final['whole_body_beyond'])}/{a.runs}, {wall:.0f} s"

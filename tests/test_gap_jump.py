@@ -14,7 +14,6 @@ from envs import gap_jump as gj
 from envs import gap_jump_model as gm
 from pijax.learner import update
 from pijax.pi2 import PI2Config, make_pi2, pi2_params
-from pijax.task import noiseless_cost
 
 SHORT = {"duration": 0.3}  # stance and crouch only: contacts, no jump; cheap
 
@@ -52,14 +51,17 @@ def test_native_and_mjx_give_the_same_initial_cost():
     push-off, flight, landing on the far platform) gives the same cost and
     final nose position on both backends, to 1e-9 relative and 1e-9 m in
     float64 (measured: ~1e-15; results/gap_jump/README.md)."""
+    def cost_and_nose(task, theta):  # one traced roll-out per backend
+        sim = task.simulate(theta)
+        q, phi = task.cost_terms(sim)  # the parameter cost is backend-free
+        return jnp.sum(q) + phi, gj.nose_x(sim.qpos[-1], task.geometry.body_size[0])
+
     out = {}
     for backend in ("native", "mjx"):
         task = gj.make_gap_jump(physics=backend)
         theta = task.initial_theta(jax.random.PRNGKey(0))
-        cost = jax.jit(functools.partial(noiseless_cost, task))
-        sim = jax.jit(task.simulate)(theta)
-        x = gj.nose_x(sim.qpos[-1], task.geometry.body_size[0])
-        out[backend] = float(cost(theta)), float(x)
+        fn = jax.jit(functools.partial(cost_and_nose, task))
+        out[backend] = tuple(float(v) for v in fn(theta))
     (c_nat, x_nat), (c_mjx, x_mjx) = out["native"], out["mjx"]
     assert np.isfinite(c_nat) and x_nat > 0.3  # the jump lands on the far side
     assert c_mjx == pytest.approx(c_nat, rel=1e-9)
