@@ -364,7 +364,8 @@ class GapJumpTask:
         Returns (per run where ``theta`` has a run axis): ``nose_progress`` and
         ``body_progress`` (forward travel of the nose and of the body centre,
         m), ``x_nose`` (final), ``whole_body_beyond`` (all four feet and the
-        tail past the far edge, body above the platform), ``fell`` (body
+        tail past the far edge, body above the platform and tilted less than
+        0.5 rad, i.e. on its feet), ``fell`` (body
         centre below the platform top or upside down), ``max_roll``,
         ``max_yaw`` (rad), ``cost`` (total noiseless cost); plus counts.
         """
@@ -414,7 +415,8 @@ class GapJumpTask:
         fell = bool(qpos[-1, 2] < 0.0 or up < 0.0)
         edge = s.gap + self.geometry.foot_radius
         beyond = all(last[f"{leg}_foot"][0] > edge for leg in gm.LEGS)
-        beyond = bool(beyond and last["tail"][0] > s.gap and not fell)
+        level = up > np.cos(0.5)  # resting on its feet, not rearing or tipped
+        beyond = bool(beyond and last["tail"][0] > s.gap and level and not fell)
         return {
             "nose_progress": float(last["nose"][0] - first["nose"][0]),
             "body_progress": float(qpos[-1, 0] - qpos[0, 0]),

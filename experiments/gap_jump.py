@@ -17,7 +17,8 @@ the best final cost of the noise grid on the 10 ms task). Writes into
 * ``fig6_4b_learning_curve.png``: mean +- std noiseless cost against roll-outs
   (log x), every learner;
 * ``fig6_5_strobe.png``: stroboscopic frames of the demonstration (top) and of
-  PI2's learned jump (bottom, run 0); ``gap_jump_before_after.gif``;
+  PI2's learned jump (bottom, run 0, at the first ``--pi2-noise``);
+  ``gap_jump_before_after.gif``;
 * ``metrics.json``: curves, jump distances before / after for every run, the
   acceptance numbers; ``README.md`` comparing them with the thesis.
 """
@@ -233,7 +234,10 @@ def main(argv=None) -> None:
         title=f"Gap jump, {task.settings.gap * 100:.0f} cm (cf. thesis Fig. 6.4b)",
     )
     before = np.asarray(task.describe(jnp.asarray(task.theta_demo))["qpos"])
-    best = "pi2" if "pi2" in learned else a.algos[0]
+    # Fig. 6.5's "after": run 0 of PI2 at the first --pi2-noise (the noise grid's
+    # best), else of the configured PI2, else of the first learner
+    extra = [k for k in learned if k.startswith("pi2 noise")]
+    best = extra[0] if extra else ("pi2" if "pi2" in learned else a.algos[0])
     after = np.asarray(task.describe(jnp.asarray(learned[best][0]))["qpos"])
     times = np.linspace(0, task.settings.duration, a.frames)
     fb, fa = (jump_frames(task, q, a.frames) for q in (before, after))
@@ -241,7 +245,7 @@ def main(argv=None) -> None:
     if rendered:
         plot_strobe(
             out / "fig6_5_strobe.png",
-            {"before (demonstration)": fb, f"after ({best}, run 0)": fa},
+            {"before\n(demonstration)": fb, f"after\n({best}, run 0)": fa},
             times,
         )
         from experiments.plots_arms import write_animation

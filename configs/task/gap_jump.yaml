@@ -3,6 +3,10 @@
 # 50 basis functions per DOF, seeded by a spline demonstration. PI2: 10
 # roll-outs for the first update, then the best 5 re-evaluated + 5 new
 # (configs/algo/pi2.yaml `tuned.gap_jump`); 19 updates = 100 roll-outs.
+# The DMPs, PI2 and the running cost use dmp_dt (the thesis absorbs dt into the
+# cost weights, so the step sets their weight against the terminal term); the
+# PD servo and the physics run at dt. results/gap_jump/README.md: on this grid
+# the noise grid 0.03/0.1/0.3/1 (3 runs) is best at algo.noise=0.1.
 name: gap_jump
 updates: 19
 physics: native         # native | mjx
