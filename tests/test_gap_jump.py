@@ -128,3 +128,16 @@ def test_bad_settings_name_the_key():
         gj.make_gap_jump(dmp_dt=0.005)
     with pytest.raises(ValueError, match="unknown gap_jump setting"):
         gj.make_gap_jump(gapp=0.1)
+
+
+def test_whole_body_beyond_needs_the_dog_on_its_feet():
+    task = gj.make_gap_jump(**SHORT)
+    q0 = np.asarray(task.physics.qpos0)
+    level = q0.copy()
+    level[0] = task.settings.gap + 0.35  # tail 20 cm, hind feet 25 cm past the edge
+    rearing = level.copy()
+    rearing[3:7] = [np.cos(0.5), 0.0, -np.sin(0.5), 0.0]  # pitched 1 rad, nose up
+    assert task.pose_metrics(np.stack([q0, level]))["whole_body_beyond"]
+    m = task.pose_metrics(np.stack([q0, rearing]))
+    assert not m["fell"] and not m["whole_body_beyond"]
+    assert not task.pose_metrics(np.stack([q0, q0]))["whole_body_beyond"]
