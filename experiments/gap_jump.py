@@ -10,12 +10,15 @@ Each learner is built exactly as the runner builds it (Hydra config
 ``configs/tuned/<algo>_gap_jump.yaml``) and run over ``--runs``
 seeds by :func:`pijax.engine.run_batched`, for 100 roll-outs each (PI2: 10
 for the first update, then 5 reused + 5 new, 19 updates; the others: their
-``rollouts`` per update). Writes into ``--out`` (``results/gap_jump``):
+``rollouts`` per update); PI2 also at each ``--pi2-noise`` std (default 0.1,
+the best final cost of the noise grid on the 10 ms task). Writes into
+``--out`` (``results/gap_jump``):
 
 * ``fig6_4b_learning_curve.png``: mean +- std noiseless cost against roll-outs
   (log x), every learner;
 * ``fig6_5_strobe.png``: stroboscopic frames of the demonstration (top) and of
-  PI2's learned jump (bottom, run 0); ``gap_jump_before_after.gif``;
+  PI2's learned jump (bottom, run 0, at the first ``--pi2-noise``);
+  ``gap_jump_before_after.gif``;
 * ``metrics.json``: curves, jump distances before / after for every run, the
   acceptance numbers; ``README.md`` comparing them with the thesis.
 """
@@ -175,6 +178,13 @@ def main(argv=None) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--frames", type=int, default=8)
     p.add_argument("--out", default="results/gap_jump")
+    p.add_argument(
+        "--pi2-noise",
+        type=float,
+        nargs="*",
+        default=[0.1],
+        help="extra PI2 runs at these exploration stds, beside the configured one",
+    )
     a = p.parse_args(argv)
     if a.runs < 1:
         raise SystemExit("gap_jump: error: --runs must be >= 1")
@@ -184,12 +194,15 @@ def main(argv=None) -> None:
     report = {}
     learned = {}
     task = None
-    for algo in a.algos:
-        task, res, x, wall, cfg = learn(algo, a.runs, a.seed)
+    jobs = [(algo, algo, ()) for algo in a.algos]
+    if "pi2" in a.algos:
+        jobs += [(f"pi2 noise {n:g}", "pi2", (f"algo.noise={n}",)) for n in a.pi2_noise]
+    for label, algo, overrides in jobs:
+        task, res, x, wall, cfg = learn(algo, a.runs, a.seed, overrides)
         curve = res.curve
         final = summary_of([task.metrics(th) for th in res.theta])
-        learned[algo] = res.theta
-        report[algo] = {
+        learned[label] = res.theta
+        report[label] = {
             "config": cfg["algo"],
             "rollouts": x,
             "learning_curve": curve.mean(0),
@@ -200,7 +213,7 @@ def main(argv=None) -> None:
             "final": final,
         }
         print(
-            f"{algo}: cost {curve[:, 0].mean():.0f} -> {curve[:, -1].mean():.0f} "
+            f"{label}: cost {curve[:, 0].mean():.0f} -> {curve[:, -1].mean():.0f} "
             f"(+- {curve[:, -1].std():.0f}), nose progress "
             f"{np.mean(final['nose_progress']):.3f} m, whole body beyond in "
             f"{sum(final['whole_body_beyond'])}/{a.runs}, {wall:.0f} s"
@@ -221,7 +234,10 @@ def main(argv=None) -> None:
         title=f"Gap jump, {task.settings.gap * 100:.0f} cm (cf. thesis Fig. 6.4b)",
     )
     before = np.asarray(task.describe(jnp.asarray(task.theta_demo))["qpos"])
-    best = "pi2" if "pi2" in learned else a.algos[0]
+    # Fig. 6.5's "after": run 0 of PI2 at the first --pi2-noise (the noise grid's
+    # best), else of the configured PI2, else of the first learner
+    extra = [k for k in learned if k.startswith("pi2 noise")]
+    best = extra[0] if extra else ("pi2" if "pi2" in learned else a.algos[0])
     after = np.asarray(task.describe(jnp.asarray(learned[best][0]))["qpos"])
     times = np.linspace(0, task.settings.duration, a.frames)
     fb, fa = (jump_frames(task, q, a.frames) for q in (before, after))
@@ -229,7 +245,7 @@ def main(argv=None) -> None:
     if rendered:
         plot_strobe(
             out / "fig6_5_strobe.png",
-            {"before (demonstration)": fb, f"after ({best}, run 0)": fa},
+            {"before\n(demonstration)": fb, f"after\n({best}, run 0)": fa},
             times,
         )
         from experiments.plots_arms import write_animation

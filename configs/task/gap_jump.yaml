@@ -3,16 +3,21 @@
 # 50 basis functions per DOF, seeded by a spline demonstration. PI2: 10
 # roll-outs for the first update, then the best 5 re-evaluated + 5 new
 # (configs/algo/pi2.yaml `tuned.gap_jump`); 19 updates = 100 roll-outs.
+# The DMPs, PI2 and the running cost use dmp_dt (the thesis absorbs dt into the
+# cost weights, so the step sets their weight against the terminal term); the
+# PD servo and the physics run at dt. results/gap_jump/README.md: on this grid
+# the noise grid 0.03/0.1/0.3/1 (3 runs) is best at algo.noise=0.1.
 name: gap_jump
 updates: 19
 physics: native         # native | mjx
-duration: 1.0           # s (not stated in the thesis): 500 steps at 500 Hz
-dt: 0.002
+duration: 1.0           # s (not stated in the thesis)
+dt: 0.002               # servo and physics step: 500 Hz
+dmp_dt: 0.01            # DMP, PI2 and running-cost step (CLMC PI2 code: 10 ms); 100 steps
 n_basis: 50             # thesis: 50 basis functions per DOF
 alpha_x: 4.0
 formulation: ijspeert2013   # g = y0 for a jump: the thesis form degenerates
 gap: 0.14               # m, thesis Fig. 6.5
-goal_beyond: 0.35       # goal line beyond the far edge (m): 10 cm past the demo's nose
+goal_beyond: 0.442      # goal line beyond the far edge (m): 15 cm past the demo's nose
 start_x: -0.13          # body centre; front feet 2.7 cm behind the near edge
 kp: 30.0                # PD gains of every joint (N m/rad, N m s/rad)
 kd: 0.3
