@@ -10,14 +10,15 @@ Each learner is built exactly as the runner builds it (Hydra config
 ``configs/tuned/<algo>_gap_jump.yaml``) and run over ``--runs``
 seeds by :func:`pijax.engine.run_batched`, for 100 roll-outs each (PI2: 10
 for the first update, then 5 reused + 5 new, 19 updates; the others: their
-``rollouts`` per update); PI2 also at each ``--pi2-noise`` std (default 0.1,
-the best final cost of the noise grid on the 10 ms task). Writes into
+``rollouts`` per update); PI2 also at each ``--pi2-noise`` std (default 0.3,
+the noise grid's best on the earlier 2 ms task; the configured 0.1 is its best
+on this one). Writes into
 ``--out`` (``results/gap_jump``):
 
 * ``fig6_4b_learning_curve.png``: mean +- std noiseless cost against roll-outs
   (log x), every learner;
 * ``fig6_5_strobe.png``: stroboscopic frames of the demonstration (top) and of
-  PI2's learned jump (bottom, run 0, at the first ``--pi2-noise``);
+  PI2's learned jump (bottom, run 0, the configured PI2);
   ``gap_jump_before_after.gif``;
 * ``metrics.json``: curves, jump distances before / after for every run, the
   acceptance numbers; ``README.md`` comparing them with the thesis.
@@ -182,7 +183,7 @@ def main(argv=None) -> None:
         "--pi2-noise",
         type=float,
         nargs="*",
-        default=[0.1],
+        default=[0.3],
         help="extra PI2 runs at these exploration stds, beside the configured one",
     )
     a = p.parse_args(argv)
@@ -234,10 +235,9 @@ def main(argv=None) -> None:
         title=f"Gap jump, {task.settings.gap * 100:.0f} cm (cf. thesis Fig. 6.4b)",
     )
     before = np.asarray(task.describe(jnp.asarray(task.theta_demo))["qpos"])
-    # Fig. 6.5's "after": run 0 of PI2 at the first --pi2-noise (the noise grid's
-    # best), else of the configured PI2, else of the first learner
-    extra = [k for k in learned if k.startswith("pi2 noise")]
-    best = extra[0] if extra else ("pi2" if "pi2" in learned else a.algos[0])
+    # Fig. 6.5's "after": run 0 of the configured PI2 (the noise grid's best),
+    # else of the first learner
+    best = "pi2" if "pi2" in learned else a.algos[0]
     after = np.asarray(task.describe(jnp.asarray(learned[best][0]))["qpos"])
     times = np.linspace(0, task.settings.duration, a.frames)
     fb, fa = (jump_frames(task, q, a.frames) for q in (before, after))

@@ -317,8 +317,10 @@ def _check_trajopt_memory(cfg: dict, problem) -> int:
     from experiments import policy_search
 
     n, m, T = problem.n_state, problem.n_control, problem.horizon
+    from experiments.trajopt import float64
+
     algo = cfg["algo"]
-    itemsize = 8 if cfg.get("x64") else 4
+    itemsize = 8 if float64(cfg) else 4
     if algo["name"] == "pi_control":
         per_step = int(algo.get("samples", 1)) * (n + m)
         formula = f"samples x T={T} x (n + m)={n + m} x 4 x bytes"

@@ -221,10 +221,11 @@ def test_memory_guard_refuses_before_building_with_the_estimate():
     # 2 runs x 15 roll-outs x 50 steps x 1 DOF x 10 basis x 4 arrays x 4 bytes
     with pytest.raises(ValueError, match=r"estimated memory 0\.00024 GB"):
         build(small)
-    # trajopt: pendulum n=2, m=1: 21 numbers per step x 4 x 4 bytes, one step
-    # size at a time (sequential line search, the default) or all 10 (parallel)
+    # trajopt: pendulum n=2, m=1: 21 numbers per step x 4 x 8 bytes (the DDP
+    # family runs in float64 by default), one step size at a time (sequential
+    # line search, the default) or all 10 (parallel)
     long = _compose(["task=pendulum", "algo=ilqr", "task.horizon=1000000000"])
-    with pytest.raises(ValueError, match=r"estimated memory 336 GB"):
+    with pytest.raises(ValueError, match=r"estimated memory 672 GB"):
         build(long)
     par = _compose(
         [
@@ -234,7 +235,7 @@ def test_memory_guard_refuses_before_building_with_the_estimate():
             "algo.line_search=parallel",
         ]
     )
-    with pytest.raises(ValueError, match=r"estimated memory 336 GB"):
+    with pytest.raises(ValueError, match=r"estimated memory 672 GB"):
         build(par)
 
 

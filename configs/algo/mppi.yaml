@@ -10,10 +10,7 @@ iterations: 1           # updates per control step
 steps: null             # closed-loop steps (null: the task's horizon)
 smoothing: 0            # Savitzky-Golay window on the update (odd >= 5; 0: off)
 knot_spacing: 10        # smooth exploration: noise between knots every 10 steps (0: white)
-tuned:                  # exploration std per task (control units), ~ half the box
-  pendulum: {noise: 1.0}
-  cartpole: {noise: 5.0}
-noise: ${oc.select:algo.tuned.${task.name}.noise,1.0}
+noise: 1.0              # exploration std (per task: configs/tuned/mppi_<task>.yaml)
 lam: 1.0                # fixed temperature (used when ess = 0 and h = 0)
 ess: 0.1                # target effective sample size, fraction of samples
 h: 0.0                  # > 0 (and ess = 0): PI2's temperature (max S - min S) / h

@@ -14,10 +14,7 @@ iterations: 120         # final cost, seeds 0-2, 60 its (ess 0.04, old) / 100 / 
                         # 0.405/0.363/0.311 (iLQG 0.109)
 mode: iterative         # iterative (4.6) | passive (Table 4.1, sample the passive dynamics)
 plan_weights: path      # path (S(tau_0) for every step) | cost_to_go (Table 4.1 literally; biased)
-tuned:
-  pendulum: {lam: 0.001}
-  cartpole: {lam: 0.003}
-lam: ${oc.select:algo.tuned.${task.name}.lam,1.0}   # lambda
+lam: 1.0                # lambda (per task: configs/tuned/pi_control_<task>.yaml)
 ess: 0.025              # target effective sample size, fraction of samples (0: off);
                         # 0.04 (120 iterations): pendulum 0.389/0.411/0.397, seed 1 > 1.2x iLQG
 h: 0.0                  # > 0 (and ess = 0): eq. 6.27-style temperature (max S - min S) / h
