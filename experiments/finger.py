@@ -103,39 +103,121 @@ def solve_case(
     return task, res, info
 
 
-def multistart(tasks, models, starts: int, derivatives: str, out, algos=("ilqg",)):
-    """Solve every task / model / algorithm from ``starts`` initial guesses in the
-    current precision (one compilation per task / model / algorithm); write
-    ``multistart_<dtype>.json`` and the best controls
-    ``best_<task>_<model>_<dtype>.npz`` into ``out``; return the records.
+SECOND_ORDER = ("ddp", "sddp")
+_KEY = ("task", "model", "dtype", "algo", "start")
 
-    The first algorithm runs from every start, the others from start 0.
+
+def _provider(algo: str, derivatives: str) -> str:
+    """The derivatives of ``algo``: ``native_fd`` becomes ``native_fd2`` (with the
+    second-order terms) for DDP / SDDP."""
+    if algo in SECOND_ORDER and derivatives == "native_fd":
+        return "native_fd2"
+    return derivatives
+
+
+def _start_order(records, task_name, model, dtype, start_ids):
+    """``start_ids`` with 0 first, then the best earlier iLQG start (so a study
+    cut short has the two that matter), then the rest in the given order."""
+    earlier = [
+        r
+        for r in records
+        if (r["task"], r["model"], r["dtype"], r["algo"])
+        == (task_name, model, dtype, "ilqg")
+        and r["start"] in start_ids
+    ]
+    first = [0] if 0 in start_ids else []
+    if earlier:
+        best = min(earlier, key=lambda r: r["cost"])["start"]
+        first += [best] if best not in first else []
+    return first + [i for i in start_ids if i not in first]
+
+
+def _merge_record(out, dtype: str, rec: dict, U) -> None:
+    """Add ``rec`` to ``multistart_<dtype>.json`` (replacing a record with the same
+    task / model / dtype / algo / start) and, when it is the lowest cost of its
+    task / model / dtype, write its controls to ``best_<task>_<model>_<dtype>.npz``.
+
+    Under an exclusive file lock, so studies of different tasks may run in
+    parallel processes into the same folder.
     """
+    import fcntl
+    import json
+
+    from experiments.io import write_json, write_npz
+
+    path = out / f"multistart_{dtype}.json"
+    with open(out / ".multistart.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        old = json.loads(path.read_text()) if path.exists() else []
+        same = lambda r: all(r[k] == rec[k] for k in _KEY)  # noqa: E731
+        peers = [
+            r["cost"]
+            for r in old
+            if (r["task"], r["model"], r["dtype"])
+            == (rec["task"], rec["model"], rec["dtype"])
+            and not same(r)
+        ]
+        write_json(path, [r for r in old if not same(r)] + [rec])
+        if np.isfinite(rec["cost"]) and (not peers or rec["cost"] < min(peers)):
+            npz = out / f"best_{rec['task']}_{rec['model']}_{dtype}.npz"
+            write_npz(npz, U=np.asarray(U, np.float64))
+
+
+def multistart(
+    tasks, models, starts: int, derivatives: str, out, algos=("ilqg",), start_ids=None
+):
+    """Solve every task / model / algorithm from several initial guesses in the
+    current precision (one compilation per task / model / algorithm).
+
+    Each result is merged into ``out/multistart_<dtype>.json`` (a record per
+    task / model / dtype / algo / start; a rerun replaces its record), and the
+    lowest-cost controls of each task / model / dtype over all algorithms go to
+    ``best_<task>_<model>_<dtype>.npz``. DDP / SDDP with ``native_fd`` use
+    ``native_fd2`` (the dynamics Hessians by differences of the Jacobians).
+
+    Args:
+        tasks, models: the cases.
+        starts: the starts are ``0 .. starts - 1`` (see :func:`start_controls`)
+            unless ``start_ids`` is given; they run in :func:`_start_order`.
+        derivatives: ``native_fd`` or ``autodiff`` (first-order provider).
+        out: output folder (``pathlib.Path``).
+        algos: algorithms, each from every start.
+
+    Returns:
+        The records of this call.
+    """
+    import json
+
     import envs
     from experiments import trajopt
-    from experiments.io import write_json, write_npz
     from pijax.trajopt import STATUS_NAMES
 
     dt = jnp.result_type(float)
     dtype = jnp.dtype(dt).name
+    start_ids = list(range(starts)) if start_ids is None else list(start_ids)
+    path = out / f"multistart_{dtype}.json"
     records = []
     for task_name in tasks:
         for model in models:
-            best = None
-            for algo in algos:
-                deriv = derivatives if algo in ("ilqr", "ilqg") else "mjx_autodiff"
-                cfg = compose(
-                    task_name,
-                    [
-                        f"algo={algo}",
-                        f"task.moment_arms={model}",
-                        f"algo.derivatives={deriv}",
-                    ],
-                )
-                task = envs.make_task(task_name, **cfg["task"])
-                solver, sp = trajopt.build(cfg["algo"], task)
-                x0 = jnp.asarray(task.x0, dt)
-                for start in range(starts if algo == algos[0] else 1):
+            earlier = json.loads(path.read_text()) if path.exists() else []
+            order = _start_order(earlier, task_name, model, dtype, start_ids)
+            built = {}
+            for start in order:
+                for algo in algos:
+                    deriv = _provider(algo, derivatives)
+                    if algo not in built:
+                        cfg = compose(
+                            task_name,
+                            [
+                                f"algo={algo}",
+                                f"task.moment_arms={model}",
+                                f"algo.derivatives={deriv}",
+                            ],
+                        )
+                        task = envs.make_task(task_name, **cfg["task"])
+                        built[algo] = (task, *trajopt.build(cfg["algo"], task))
+                    task, solver, sp = built[algo]
+                    x0 = jnp.asarray(task.x0, dt)
                     t0 = time.perf_counter()
                     res = solver(x0, start_controls(task, start, dt), task.params, sp)
                     res = jax.block_until_ready(res)
@@ -161,12 +243,7 @@ def multistart(tasks, models, starts: int, derivatives: str, out, algos=("ilqg",
                         f"{rec['iterations']} it, {rec['wall_s']:.0f} s)",
                         flush=True,
                     )
-                    if algo in ("ilqr", "ilqg") and (
-                        best is None or rec["cost"] < best[0]
-                    ):
-                        best = (rec["cost"], np.asarray(res.U, np.float64))
-                write_json(out / f"multistart_{dtype}.json", records)  # so far
-            write_npz(out / f"best_{task_name}_{model}_{dtype}.npz", U=best[1])
+                    _merge_record(out, dtype, rec, res.U)
     return records
 
 
@@ -475,6 +552,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--starts", type=int, default=0, help="multi-start study first")
     ap.add_argument("--algos", nargs="+", default=["ilqg"], help="of the study")
+    ap.add_argument(
+        "--start-ids", nargs="+", type=int, default=None, help="instead of --starts"
+    )
     ap.add_argument("--precision", default="float64", choices=("float64", "float32"))
     ap.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True)
     ap.add_argument(
@@ -488,9 +568,15 @@ def main(argv=None) -> int:
     jax.config.update("jax_enable_x64", args.precision == "float64")
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    if args.starts > 0:
+    if args.starts > 0 or args.start_ids:
         multistart(
-            args.tasks, args.models, args.starts, args.derivatives, out, args.algos
+            args.tasks,
+            args.models,
+            args.starts,
+            args.derivatives,
+            out,
+            args.algos,
+            args.start_ids,
         )
     if not args.figures:
         return 0

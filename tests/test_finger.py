@@ -10,10 +10,13 @@ import pytest
 
 import envs
 from envs import finger
+from envs.trajopt_tasks import load_model, pendulum
 from experiments import trajopt
 from pijax.trajopt import (
+    CONVERGED,
     Expansion,
     SolverConfig,
+    derivatives,
     linearize,
     make_solver,
     solver_params,
@@ -226,3 +229,108 @@ def test_stick_figure_is_mujocos_kinematics_in_the_thesis_frame():
     # the tapping start's proximal link points at the printed first angle 5 pi / 6
     P0 = _points(task, task.x0[None])[0]
     assert np.arctan2(P0[1, 1], P0[1, 0]) == pytest.approx(5 * np.pi / 6)
+
+
+def _mj_step(model, x, u):
+    d = mujoco.MjData(model)
+    nq, nv = model.nq, model.nv
+    d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = x[:nq], x[nq : nq + nv], x[nq + nv :], u
+    mujoco.mj_step(model, d)
+    return np.r_[d.qpos, d.qvel, d.act]
+
+
+def _second_differences_agree(model, X, U, rtol, seed=0):
+    """``native_fd2``'s ``v' fxx v + 2 v' fxu w + w' fuu w`` at ``(X [N, n],
+    U [N, m])`` against the central second difference of ``mj_step`` along
+    ``(v, 0)``, ``(v, w)`` and ``(0, w)``, to ``rtol`` times the largest term.
+    The reference's own error at ``s = 1e-3`` is ~1e-10 (rounding, 1e-16 / s^2)
+    plus ~1e-7 (truncation, s^2 / 12 times the fourth derivative) relative.
+    Returns the largest mixed term ``|2 v' fxu w|`` relative to the largest."""
+    host = derivatives._native_fd2_host(
+        model, derivatives.FD2_EPS, derivatives.FD2_OUTER_EPS
+    )
+    _, _, fxx, fxu, fuu = host(X, U)
+    rng = np.random.default_rng(seed)
+    s, got, want, mixed = 1e-3, [], [], []
+    for k in range(U.shape[0]):
+        v, w = rng.normal(size=X.shape[1]), rng.normal(size=U.shape[1])
+        for dv, dw in ((v, 0 * w), (v, w), (0 * v, w)):
+            f = [_mj_step(model, X[k] + z * dv, U[k] + z * dw) for z in (s, 0, -s)]
+            want.append((f[0] - 2 * f[1] + f[2]) / s**2)
+            mixed.append(2 * np.einsum("iac,a,c->i", fxu[k], dv, dw))
+            got.append(
+                np.einsum("iab,a,b->i", fxx[k], dv, dv)
+                + mixed[-1]
+                + np.einsum("icd,c,d->i", fuu[k], dw, dw)
+            )
+    scale = np.abs(want).max()
+    np.testing.assert_allclose(got, want, atol=rtol * scale)
+    return np.abs(mixed).max() / scale
+
+
+def test_native_fd2_second_derivatives():
+    """``native_fd2`` (differences of mjd_transitionFD's Jacobians, step h = 1e-3)
+    against exact references. Its error is ~ delta / h + h^2 / 6 times the fourth
+    derivative, delta ~ 1e-10 |A| the inner Jacobians' error (8e-11 measured on
+    the pendulum's A): ~1e-7, measured 7e-8 on the pendulum; tolerance 1e-6 (the
+    Hessian entries are ~0.4: a wrong index or factor fails)."""
+    T, e = 4, Expansion(2, 0)
+    rng = np.random.default_rng(0)
+    X = jnp.asarray(rng.normal(size=(T + 1, 2)))
+    U = jnp.asarray(rng.uniform(-1.5, 1.5, (T, 1)))
+    # 1. the MJX pendulum against autodiff of its pure-JAX twin (the same step;
+    # mjx_autodiff of the MJX step equals it to 1e-16 but compiles for ~15 s)
+    mj, twin = pendulum(horizon=T), pendulum(horizon=T, dynamics="jax")
+
+    def lin(task, e, provider):  # jit: eager jacfwd-of-jacfwd is slower
+        def f(X, U):
+            return linearize(task.problem, X, U, task.params, e, provider)
+
+        return jax.jit(f)(X, U)
+
+    ref = lin(twin, e, "autodiff")
+    fd2 = lin(mj, e, "native_fd2")
+    fd1 = lin(mj, Expansion(1, 0), "native_fd")
+    np.testing.assert_allclose(fd2.fx, fd1.fx, atol=1e-12)
+    np.testing.assert_allclose(fd2.fu, fd1.fu, atol=1e-12)
+    assert np.abs(np.asarray(ref.fxx)).max() > 0.1
+    for k in ("fxx", "fxu", "fuu"):
+        np.testing.assert_allclose(getattr(fd2, k), getattr(ref, k), atol=1e-6)
+    # 2. the cart-pole's mass matrix depends on the pole angle (fxu != 0; an
+    # Euler step is linear in u, so fuu = 0): second differences of mj_step,
+    # measured error 1e-6 of the largest term
+    model = load_model("cartpole")
+    Xc, Uc = rng.normal(size=(T, 4)), rng.uniform(-1.0, 1.0, (T, 1))
+    assert _second_differences_agree(model, Xc, Uc, rtol=1e-5) > 1e-2
+    # 3. the finger (13 states, tendon activations, joint limits) inside its
+    # ranges: Jacobians ~80, measured error 5e-7 of the largest term
+    Xf = np.concatenate(
+        [
+            rng.uniform(0.2, 1.0, (3, 3)),
+            rng.normal(size=(3, 3)),
+            rng.uniform(0, 1, (3, 7)),
+        ],
+        axis=1,
+    )
+    Uf = rng.uniform(0.0, 1.0, (3, 7))
+    _second_differences_agree(finger.load_finger(moment_arms="B"), Xf, Uf, 1e-5)
+
+
+@pytest.mark.slow
+def test_native_fd2_runs_ddp_as_autodiff_does():
+    """DDP on the MJX pendulum with ``native_fd2`` takes the steps DDP with exact
+    Hessians takes on the pure-JAX twin (same iterations, cost to 1e-9)."""
+    mj, twin = pendulum(horizon=40), pendulum(horizon=40, dynamics="jax")
+    out = []
+    for task, provider in ((twin, "autodiff"), (mj, "native_fd2")):
+        cfg = SolverConfig(
+            variant="ddp", derivatives=provider, box="boxqp", max_iterations=60
+        )
+        x0, U0 = jnp.asarray(task.x0), task.initial_controls()
+        out.append(make_solver(task.problem, cfg)(x0, U0, task.params, solver_params()))
+    a, b = out
+    assert int(a.status) == int(b.status) == CONVERGED
+    assert int(a.iterations) == int(b.iterations) > 2
+    assert float(b.cost) == pytest.approx(float(a.cost), rel=1e-9)
+    with pytest.raises(ValueError, match="native model"):
+        make_solver(twin.problem, SolverConfig(variant="ddp", derivatives="native_fd2"))

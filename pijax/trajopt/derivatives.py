@@ -9,6 +9,9 @@ The dynamics derivatives come from a pluggable provider chosen by name:
   long horizon compiles slowly and has hung here; this is the GPU path).
 * ``"native_fd"``: ``mujoco.mjd_transitionFD`` on the host through
   ``jax.pure_callback`` (first order only; the CPU path).
+* ``"native_fd2"``: ``native_fd`` plus the second-order tensors (DDP / SDDP)
+  by central differences of ``mjd_transitionFD``'s Jacobians at perturbed
+  states and controls, on the host (no Hessian through ``mjx.step`` to compile).
 
 Noise and cost derivatives are always autodiff (they are user JAX functions).
 All three providers give the same ``A, B`` to finite-difference accuracy.
@@ -25,7 +28,7 @@ import numpy as np
 
 from pijax.trajopt.problem import Problem, noise_columns, running_cost, step
 
-PROVIDERS = ("autodiff", "mjx_autodiff", "native_fd")
+PROVIDERS = ("autodiff", "mjx_autodiff", "native_fd", "native_fd2")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -153,10 +156,89 @@ def _native_fd(problem, X, U, ts, params, order, batch_size):
     return jax.pure_callback(cb, out, X, U, vmap_method="expand_dims")
 
 
+# steps of native_fd2: inner (mjd_transitionFD) and outer (its Jacobians)
+FD2_EPS = 1e-6
+FD2_OUTER_EPS = 1e-3
+
+
+def _native_fd2_host(model, eps, outer):
+    """Host function ``(X [..., n], U [..., m]) -> (A, B, fxx, fxu, fuu)``.
+
+    Second derivatives are central differences of the Jacobians (symmetrised;
+    ``fxu`` averages its two estimates, from ``B(x +- h e_a)`` and from
+    ``A(u +- h e_c)``). Data is reset per evaluation point, so the constraint
+    solver's warm start does not depend on the evaluation order.
+    """
+    import mujoco
+
+    nq, nv, na = model.nq, model.nv, model.na
+    data = mujoco.MjData(model)
+
+    def jac(x, u, A, B):
+        mujoco.mj_resetData(model, data)
+        data.qpos[:] = x[:nq]
+        data.qvel[:] = x[nq : nq + nv]
+        if na:
+            data.act[:] = x[nq + nv :]
+        data.ctrl[:] = u
+        mujoco.mjd_transitionFD(model, data, eps, True, A, B, None, None)
+
+    def host(X, U):
+        X = np.asarray(X, np.float64)
+        U = np.asarray(U, np.float64)
+        lead, n, m = X.shape[:-1], X.shape[-1], U.shape[-1]
+        Xf, Uf = X.reshape(-1, n), U.reshape(-1, m)
+        N = Xf.shape[0]
+        A, B = np.zeros((N, n, n)), np.zeros((N, n, m))
+        fxx, fxu = np.zeros((N, n, n, n)), np.zeros((N, n, n, m))
+        fuu = np.zeros((N, n, m, m))
+        Ap, Am = np.zeros((n, n)), np.zeros((n, n))
+        Bp, Bm = np.zeros((n, m)), np.zeros((n, m))
+        for i in range(N):
+            x, u = Xf[i], Uf[i]
+            jac(x, u, A[i], B[i])
+            for a in range(n):  # d A / d x_a and d B / d x_a
+                dx = np.zeros(n)
+                dx[a] = outer
+                jac(x + dx, u, Ap, Bp)
+                jac(x - dx, u, Am, Bm)
+                fxx[i, :, :, a] = (Ap - Am) / (2 * outer)
+                fxu[i, :, a, :] = (Bp - Bm) / (4 * outer)
+            for c in range(m):  # d A / d u_c and d B / d u_c
+                du = np.zeros(m)
+                du[c] = outer
+                jac(x, u + du, Ap, Bp)
+                jac(x, u - du, Am, Bm)
+                fxu[i, :, :, c] += (Ap - Am) / (4 * outer)
+                fuu[i, :, :, c] = (Bp - Bm) / (2 * outer)
+        fxx = 0.5 * (fxx + fxx.swapaxes(-1, -2))
+        fuu = 0.5 * (fuu + fuu.swapaxes(-1, -2))
+        return tuple(a.reshape(lead + a.shape[1:]) for a in (A, B, fxx, fxu, fuu))
+
+    return host
+
+
+def _native_fd2(problem, X, U, ts, params, order, batch_size):
+    """``native_fd`` with second-order terms (see :func:`_native_fd2_host`)."""
+    if order < 2:
+        return _native_fd(problem, X, U, ts, params, order, batch_size)
+    n, m = problem.n_state, problem.n_control
+    T, dtype = X.shape[0], X.dtype
+    shapes = ((n, n), (n, m), (n, n, n), (n, n, m), (n, m, m))
+    out = tuple(jax.ShapeDtypeStruct((T,) + s, dtype) for s in shapes)
+    host = _native_fd2_host(problem.native.model, FD2_EPS, FD2_OUTER_EPS)
+
+    def cb(X, U):
+        return tuple(a.astype(dtype) for a in host(X, U))
+
+    return jax.pure_callback(cb, out, X, U, vmap_method="expand_dims")
+
+
 _PROVIDER_FNS = {
     "autodiff": _autodiff,
     "mjx_autodiff": _mjx_autodiff,
     "native_fd": _native_fd,
+    "native_fd2": _native_fd2,
 }
 
 
@@ -174,8 +256,11 @@ def check_provider(problem: Problem, provider: str, expansion: Expansion) -> Non
         if expansion.dynamics_order > 1:
             raise ValueError(
                 "native_fd gives first-order dynamics only; second-order variants "
-                "(ddp, sddp) need derivatives='autodiff' or 'mjx_autodiff'"
+                "(ddp, sddp) need derivatives='native_fd2', 'autodiff' or "
+                "'mjx_autodiff'"
             )
+    if provider == "native_fd2" and problem.native is None:
+        raise ValueError("derivatives='native_fd2' needs a problem with a native model")
     if expansion.noise_order > 0 and problem.noise is None:
         return  # noise terms vanish; allowed (the variant reduces to its parent)
 
