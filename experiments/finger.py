@@ -142,11 +142,13 @@ def _merge_record(out, dtype: str, rec: dict, U) -> None:
     """
     import fcntl
     import json
+    import os
 
     from experiments.io import write_json, write_npz
 
     path = out / f"multistart_{dtype}.json"
-    with open(out / ".multistart.lock", "w") as lock:
+    lock = os.open(out, os.O_RDONLY)  # a lock on the folder: no stray lock file
+    try:
         fcntl.flock(lock, fcntl.LOCK_EX)
         old = json.loads(path.read_text()) if path.exists() else []
         same = lambda r: all(r[k] == rec[k] for k in _KEY)  # noqa: E731
@@ -161,6 +163,8 @@ def _merge_record(out, dtype: str, rec: dict, U) -> None:
         if np.isfinite(rec["cost"]) and (not peers or rec["cost"] < min(peers)):
             npz = out / f"best_{rec['task']}_{rec['model']}_{dtype}.npz"
             write_npz(npz, U=np.asarray(U, np.float64))
+    finally:
+        os.close(lock)  # releases the lock
 
 
 def multistart(
@@ -263,9 +267,25 @@ def best_start(out, task_name: str, model: str):
     return best, U["U"]
 
 
+def _peaks(rec, names) -> np.ndarray:
+    return np.array([rec["peak_tension_N"][t] for t in names])
+
+
+def _cosine(a, b) -> float:
+    return float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
+
+
+def _top(rec, k: int = 3) -> list:
+    p = rec["peak_tension_N"]
+    return sorted(p, key=p.get, reverse=True)[:k]
+
+
 def multistart_markdown(out) -> str:
-    """Best and spread of the final costs per task / model / precision / algo."""
+    """Best and spread of the final costs per task / model / precision / algo,
+    every float64 solve, and the recruitment at each model's best solution."""
     import json
+
+    from envs.finger import TENDONS
 
     rows = []
     for path in sorted(pathlib.Path(out).glob("multistart_*.json")):
@@ -277,31 +297,99 @@ def multistart_markdown(out) -> str:
         "",
         "Start 0: zero commands; start i > 0: uniform commands in [0, 0.3] "
         "(seed i). Costs are each precision's own (float32 solves end where "
-        "float32 can no longer resolve a decrease, status `stalled`).",
+        "float32 can no longer resolve a decrease, status `stalled`). iLQG uses "
+        "`native_fd`; DDP and SDDP `native_fd2` (the dynamics Hessians by "
+        "central differences of `mjd_transitionFD`'s Jacobians; on this model "
+        "f_ux = f_uu = 0: an Euler step is linear in the commands).",
         "",
-        "| task | model | precision | algo | starts | best cost | worst cost | "
-        "spread (worst/best - 1) | statuses | FDS peak at best [N] | "
+        "| task | model | precision | algo | starts | best cost (start) | "
+        "worst cost | spread (worst/best - 1) | statuses | FDS peak at best [N] | "
         "top three tendons at best |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    keys = sorted({(r["task"], r["model"], r["dtype"], r["algo"]) for r in rows})
+    order = {"ilqr": 0, "ilqg": 1, "ddp": 2, "sddp": 3}
+    keys = sorted(
+        {(r["task"], r["model"], r["dtype"], r["algo"]) for r in rows},
+        key=lambda k: (k[:3], order.get(k[3], 9)),
+    )
     for key in keys:
         group = [
             r for r in rows if (r["task"], r["model"], r["dtype"], r["algo"]) == key
         ]
         costs = np.array([r["cost"] for r in group])
         b = group[int(np.argmin(costs))]
-        top = sorted(b["peak_tension_N"], key=b["peak_tension_N"].get, reverse=True)
         statuses = ", ".join(
             f"{s} {sum(r['status'] == s for r in group)}"
             for s in sorted({r["status"] for r in group})
         )
         lines.append(
             f"| {key[0]} | {key[1]} | {key[2]} | {key[3]} | {len(group)} | "
-            f"{costs.min():.6g} | {costs.max():.6g} | "
+            f"{costs.min():.6g} ({b['start']}) | {costs.max():.6g} | "
             f"{costs.max() / costs.min() - 1:.3g} | {statuses} | "
-            f"{b['peak_tension_N']['FDS']:.3g} | {' > '.join(top[:3])} |"
+            f"{b['peak_tension_N']['FDS']:.3g} | {' > '.join(_top(b))} |"
         )
+    f64 = sorted(
+        (r for r in rows if r["dtype"] == "float64"),
+        key=lambda r: (r["task"], r["model"], r["start"], order.get(r["algo"], 9)),
+    )
+    lines += [
+        "",
+        "Every float64 solve (200 iterations at most; wall time on a shared, "
+        "loaded 2-core machine, and the first solve of each task / model / "
+        "algorithm includes its compilation):",
+        "",
+        "| task | model | start | algo | cost | iterations | status | wall [s] | "
+        "top three tendons |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in f64:
+        lines.append(
+            f"| {r['task']} | {r['model']} | {r['start']} | {r['algo']} | "
+            f"{r['cost']:.6g} | {r['iterations']} | {r['status']} | "
+            f"{r['wall_s']:.0f} | {' > '.join(_top(r))} |"
+        )
+    lines += [
+        "",
+        "Recruitment at each model's lowest cost over all starts, algorithms and "
+        "precisions:",
+        "",
+    ]
+    for task_name in sorted({r["task"] for r in rows}):
+        best = {}
+        for model in sorted({r["model"] for r in rows if r["task"] == task_name}):
+            group = [r for r in rows if (r["task"], r["model"]) == (task_name, model)]
+            best[model] = min(group, key=lambda r: r["cost"])
+        desc = "; ".join(
+            f"{m}: {b['algo']} {b['dtype']} start {b['start']}, cost "
+            f"{b['cost']:.6g}, {' > '.join(_top(b, 4))}"
+            for m, b in best.items()
+        )
+        line = f"- {task_name}: {desc}"
+        if len(best) == 2:
+            (a, b), peaks = best.values(), lambda r: _peaks(r, TENDONS)
+            same = set(_top(a)) == set(_top(b))
+            line += (
+                f"; cosine similarity of the peak-tension vectors "
+                f"{_cosine(peaks(a), peaks(b)):.2f}; the models recruit "
+                f"differently: **{_top(a) != _top(b)}** (top three in order "
+                f"differ; as a set they are {'the same' if same else 'different'})"
+            )
+            for m, r in best.items():  # other near-best solutions of one model
+                near = [
+                    q
+                    for q in rows
+                    if (q["task"], q["model"]) == (task_name, m)
+                    and q is not r
+                    and q["cost"] <= 1.25 * r["cost"]
+                ]
+                if near:
+                    cos = [_cosine(peaks(r), peaks(q)) for q in near]
+                    line += (
+                        f"; {m}'s {len(near)} other solutions within 25 % of its "
+                        f"best: cosine to it {min(cos):.2f}-{max(cos):.2f}"
+                    )
+            line += "."
+        lines.append(line)
     return "\n".join(lines) + "\n"
 
 

@@ -1,5 +1,6 @@
 """The tendon-driven index finger (thesis ch. 8): model, signs, providers, iLQG."""
 
+import dataclasses
 import json
 
 import jax
@@ -22,6 +23,7 @@ from pijax.trajopt import (
     solver_params,
     step,
 )
+from pijax.trajopt.problem import NativeModel
 
 
 def _native_forward(model, q, act=None, qd=None):
@@ -316,18 +318,20 @@ def test_native_fd2_second_derivatives():
     _second_differences_agree(finger.load_finger(moment_arms="B"), Xf, Uf, 1e-5)
 
 
-@pytest.mark.slow
 def test_native_fd2_runs_ddp_as_autodiff_does():
-    """DDP on the MJX pendulum with ``native_fd2`` takes the steps DDP with exact
-    Hessians takes on the pure-JAX twin (same iterations, cost to 1e-9)."""
-    mj, twin = pendulum(horizon=40), pendulum(horizon=40, dynamics="jax")
+    """DDP with ``native_fd2`` takes the steps DDP with exact Hessians takes: on
+    the pure-JAX pendulum (cheap to compile) with MuJoCo's pendulum, the same
+    Euler step to 1e-12, as its native model (same iterations, cost to 1e-9)."""
+    twin = pendulum(horizon=40, dynamics="jax")
+    native = NativeModel(load_model("pendulum"))
+    problems = (twin.problem, dataclasses.replace(twin.problem, native=native))
     out = []
-    for task, provider in ((twin, "autodiff"), (mj, "native_fd2")):
+    for problem, provider in zip(problems, ("autodiff", "native_fd2"), strict=True):
         cfg = SolverConfig(
             variant="ddp", derivatives=provider, box="boxqp", max_iterations=60
         )
-        x0, U0 = jnp.asarray(task.x0), task.initial_controls()
-        out.append(make_solver(task.problem, cfg)(x0, U0, task.params, solver_params()))
+        x0, U0 = jnp.asarray(twin.x0), twin.initial_controls()
+        out.append(make_solver(problem, cfg)(x0, U0, twin.params, solver_params()))
     a, b = out
     assert int(a.status) == int(b.status) == CONVERGED
     assert int(a.iterations) == int(b.iterations) > 2
