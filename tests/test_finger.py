@@ -316,6 +316,19 @@ def test_native_fd2_second_derivatives():
     )
     Uf = rng.uniform(0.0, 1.0, (3, 7))
     _second_differences_agree(finger.load_finger(moment_arms="B"), Xf, Uf, 1e-5)
+    # 4. 0.5 mrad inside the PIP's limit (the flexing start is on it): the limit
+    # is not in this step, so the Hessian is the model's without limits; a
+    # central difference straddling the limit is ~1e3x off, the one-sided one
+    # that keeps the constraint rows is O(h) (measured 6e-4 of the largest)
+    x = np.r_[0.3, 5e-4, 0.4, 0.2, -0.1, 0.3, np.linspace(0.1, 0.7, 7)][None]
+    u = np.linspace(0.6, 0.0, 7)[None]
+    steps = derivatives.FD2_EPS, derivatives.FD2_OUTER_EPS
+    fd2 = [
+        derivatives._native_fd2_host(finger.load_finger(joint_limits=lim), *steps)
+        for lim in (True, False)
+    ]
+    near, free = fd2[0](x, u)[2], fd2[1](x, u)[2]
+    np.testing.assert_allclose(near, free, atol=2e-3 * np.abs(free).max())
 
 
 def test_native_fd2_runs_ddp_as_autodiff_does():

@@ -164,24 +164,49 @@ FD2_OUTER_EPS = 1e-3
 def _native_fd2_host(model, eps, outer):
     """Host function ``(X [..., n], U [..., m]) -> (A, B, fxx, fxu, fuu)``.
 
-    Second derivatives are central differences of the Jacobians (symmetrised;
-    ``fxu`` averages its two estimates, from ``B(x +- h e_a)`` and from
-    ``A(u +- h e_c)``). Data is reset per evaluation point, so the constraint
-    solver's warm start does not depend on the evaluation order.
+    Second derivatives are differences of the Jacobians, symmetrised; ``fxu``
+    averages its two estimates (from ``B(x +- h e_a)`` and ``A(u +- h e_c)``).
+    The step is smooth only while the constraint rows (joint limits, contacts)
+    and their solver states stay the same, so a difference is central when both
+    perturbed points keep the nominal point's rows, one-sided towards the side
+    that keeps them otherwise (the derivative of the piece the point is on, as
+    autodiff gives it; a central difference straddling a limit is ~1e6x off).
+    Data is reset per evaluation, so the constraint solver's warm start does
+    not depend on the evaluation order.
     """
     import mujoco
 
     nq, nv, na = model.nq, model.nv, model.na
     data = mujoco.MjData(model)
 
-    def jac(x, u, A, B):
+    def load(x, u):
         mujoco.mj_resetData(model, data)
         data.qpos[:] = x[:nq]
         data.qvel[:] = x[nq : nq + nv]
         if na:
             data.act[:] = x[nq + nv :]
         data.ctrl[:] = u
+
+    def rows(x, u):  # which constraint rows are in the step, and their states
+        load(x, u)
+        mujoco.mj_forward(model, data)
+        k = data.nefc
+        return (k, *(a[:k].tobytes() for a in (data.efc_id, data.efc_state)))
+
+    def jac(x, u):
+        A, B = np.zeros((x.size, x.size)), np.zeros((x.size, u.size))
+        load(x, u)
         mujoco.mjd_transitionFD(model, data, eps, True, A, B, None, None)
+        return A, B, rows(x, u)
+
+    def diff(nominal, plus, minus):
+        """``d A / d z, d B / d z`` from the Jacobians at ``z``, ``z +- h``."""
+        (A0, B0, r0), (Ap, Bp, rp), (Am, Bm, rm) = nominal, plus, minus
+        if rp == r0 and rm != r0:
+            return (Ap - A0) / outer, (Bp - B0) / outer
+        if rm == r0 and rp != r0:
+            return (A0 - Am) / outer, (B0 - Bm) / outer
+        return (Ap - Am) / (2 * outer), (Bp - Bm) / (2 * outer)
 
     def host(X, U):
         X = np.asarray(X, np.float64)
@@ -192,25 +217,17 @@ def _native_fd2_host(model, eps, outer):
         A, B = np.zeros((N, n, n)), np.zeros((N, n, m))
         fxx, fxu = np.zeros((N, n, n, n)), np.zeros((N, n, n, m))
         fuu = np.zeros((N, n, m, m))
-        Ap, Am = np.zeros((n, n)), np.zeros((n, n))
-        Bp, Bm = np.zeros((n, m)), np.zeros((n, m))
         for i in range(N):
             x, u = Xf[i], Uf[i]
-            jac(x, u, A[i], B[i])
-            for a in range(n):  # d A / d x_a and d B / d x_a
-                dx = np.zeros(n)
-                dx[a] = outer
-                jac(x + dx, u, Ap, Bp)
-                jac(x - dx, u, Am, Bm)
-                fxx[i, :, :, a] = (Ap - Am) / (2 * outer)
-                fxu[i, :, a, :] = (Bp - Bm) / (4 * outer)
-            for c in range(m):  # d A / d u_c and d B / d u_c
-                du = np.zeros(m)
-                du[c] = outer
-                jac(x, u + du, Ap, Bp)
-                jac(x, u - du, Am, Bm)
-                fxu[i, :, :, c] += (Ap - Am) / (4 * outer)
-                fuu[i, :, :, c] = (Bp - Bm) / (2 * outer)
+            nominal = jac(x, u)
+            A[i], B[i] = nominal[:2]
+            for a, dx in enumerate(outer * np.eye(n)):  # d A / d x_a, d B / d x_a
+                dA, dB = diff(nominal, jac(x + dx, u), jac(x - dx, u))
+                fxx[i, :, :, a], fxu[i, :, a, :] = dA, 0.5 * dB
+            for c, du in enumerate(outer * np.eye(m)):  # d A / d u_c, d B / d u_c
+                dA, dB = diff(nominal, jac(x, u + du), jac(x, u - du))
+                fxu[i, :, :, c] += 0.5 * dA
+                fuu[i, :, :, c] = dB
         fxx = 0.5 * (fxx + fxx.swapaxes(-1, -2))
         fuu = 0.5 * (fuu + fuu.swapaxes(-1, -2))
         return tuple(a.reshape(lead + a.shape[1:]) for a in (A, B, fxx, fxu, fuu))
