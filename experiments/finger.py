@@ -17,6 +17,10 @@ box-QP on the non-negative tendon commands, with ``--derivatives`` (default
 ``<task>_closed_loop.png`` (terminal-error distributions of 100 noisy
 rollouts, closed vs open loop); ``metrics.json`` and ``README.md`` (the
 comparison of the two models).
+
+``--starts N`` (or ``--start-ids``) first runs the multi-start study of
+``--algos`` (iLQG by default; DDP and SDDP get their dynamics Hessians from
+``native_fd2``) and merges it into ``multistart_<precision>.json``.
 """
 
 from __future__ import annotations
@@ -667,6 +671,10 @@ def main(argv=None) -> int:
             args.start_ids,
         )
     if not args.figures:
+        readme = out / "README.md"
+        if readme.exists():  # refresh the study's section, keep the figures' part
+            head = readme.read_text().split("## Several starts")[0].rstrip("\n")
+            readme.write_text(head + "\n\n" + multistart_markdown(out))
         return 0
     if args.precision != "float64":
         raise SystemExit("the figures are float64 (--precision float64)")

@@ -10,8 +10,9 @@ The dynamics derivatives come from a pluggable provider chosen by name:
 * ``"native_fd"``: ``mujoco.mjd_transitionFD`` on the host through
   ``jax.pure_callback`` (first order only; the CPU path).
 * ``"native_fd2"``: ``native_fd`` plus the second-order tensors (DDP / SDDP)
-  by central differences of ``mjd_transitionFD``'s Jacobians at perturbed
-  states and controls, on the host (no Hessian through ``mjx.step`` to compile).
+  by differences of ``mjd_transitionFD``'s Jacobians at perturbed states and
+  controls (central; one-sided where the constraint rows change), on the host:
+  no Hessian through ``mjx.step`` to compile.
 
 Noise and cost derivatives are always autodiff (they are user JAX functions).
 All three providers give the same ``A, B`` to finite-difference accuracy.
@@ -170,7 +171,8 @@ def _native_fd2_host(model, eps, outer):
     and their solver states stay the same, so a difference is central when both
     perturbed points keep the nominal point's rows, one-sided towards the side
     that keeps them otherwise (the derivative of the piece the point is on, as
-    autodiff gives it; a central difference straddling a limit is ~1e6x off).
+    autodiff gives it; a central difference straddling a joint limit is ~1e3x
+    off on the finger).
     Data is reset per evaluation, so the constraint solver's warm start does
     not depend on the evaluation order.
     """
