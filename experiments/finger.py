@@ -631,6 +631,12 @@ def comparison_markdown(
     return "\n".join(lines)
 
 
+def _write_text(path, text: str) -> None:
+    from experiments.io import _atomic_write
+
+    _atomic_write(path, lambda fh: fh.write(text.encode()))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="results/finger")
@@ -674,7 +680,7 @@ def main(argv=None) -> int:
         readme = out / "README.md"
         if readme.exists():  # refresh the study's section, keep the figures' part
             head = readme.read_text().split("## Several starts")[0].rstrip("\n")
-            readme.write_text(head + "\n\n" + multistart_markdown(out))
+            _write_text(readme, head + "\n\n" + multistart_markdown(out))
         return 0
     if args.precision != "float64":
         raise SystemExit("the figures are float64 (--precision float64)")
@@ -736,7 +742,7 @@ def main(argv=None) -> int:
         cases, studies, compare if args.compare else {}, wall, args.rollouts
     )
     md = md + "\n" + multistart_markdown(out)
-    (out / "README.md").write_text(md)
+    _write_text(out / "README.md", md)
     print(f"wrote {out} in {wall:.0f} s")
     return 0
 
