@@ -138,8 +138,9 @@ def _start_order(records, task_name, model, dtype, start_ids):
 
 def _merge_record(out, dtype: str, rec: dict, U) -> None:
     """Add ``rec`` to ``multistart_<dtype>.json`` (replacing a record with the same
-    task / model / dtype / algo / start) and, when it is the lowest cost of its
-    task / model / dtype, write its controls to ``best_<task>_<model>_<dtype>.npz``.
+    task / model / dtype / algo / start) and, when its deterministic cost ``J``
+    is the lowest of its task / model / dtype, write its controls to
+    ``best_<task>_<model>_<dtype>.npz``.
 
     Under an exclusive file lock, so studies of different tasks may run in
     parallel processes into the same folder.
@@ -156,15 +157,16 @@ def _merge_record(out, dtype: str, rec: dict, U) -> None:
         fcntl.flock(lock, fcntl.LOCK_EX)
         old = json.loads(path.read_text()) if path.exists() else []
         same = lambda r: all(r[k] == rec[k] for k in _KEY)  # noqa: E731
-        peers = [
-            r["cost"]
+        peers = [  # records from before J was recorded do not compete
+            r["J"]
             for r in old
             if (r["task"], r["model"], r["dtype"])
             == (rec["task"], rec["model"], rec["dtype"])
             and not same(r)
+            and "J" in r
         ]
         write_json(path, [r for r in old if not same(r)] + [rec])
-        if np.isfinite(rec["cost"]) and (not peers or rec["cost"] < min(peers)):
+        if np.isfinite(rec["J"]) and (not peers or rec["J"] < min(peers)):
             npz = out / f"best_{rec['task']}_{rec['model']}_{dtype}.npz"
             write_npz(npz, U=np.asarray(U, np.float64))
     finally:
@@ -198,7 +200,7 @@ def multistart(
 
     import envs
     from experiments import trajopt
-    from pijax.trajopt import STATUS_NAMES
+    from pijax.trajopt import STATUS_NAMES, trajectory_cost
 
     dt = jnp.result_type(float)
     dtype = jnp.dtype(dt).name
@@ -229,6 +231,7 @@ def multistart(
                     t0 = time.perf_counter()
                     res = solver(x0, start_controls(task, start, dt), task.params, sp)
                     res = jax.block_until_ready(res)
+                    wall, pr = time.perf_counter() - t0, task.params
                     info = task.metrics(res)
                     rec = {
                         "task": task_name,
@@ -240,14 +243,15 @@ def multistart(
                         "iterations": int(res.iterations),
                         "status": STATUS_NAMES[int(res.status)],
                         "cost": float(res.cost),
-                        "wall_s": time.perf_counter() - t0,
+                        "J": float(trajectory_cost(task.problem, res.X, res.U, pr)),
+                        "wall_s": wall,
                         "peak_tension_N": info["peak_tension_N"],
                         "joint_errors_rad": info["joint_errors_rad"],
                     }
                     records.append(rec)
                     print(
                         f"{task_name} / {model} / {dtype} / {algo} / start {start}: "
-                        f"cost {rec['cost']:.6g} ({rec['status']}, "
+                        f"cost {rec['cost']:.6g}, J {rec['J']:.6g} ({rec['status']}, "
                         f"{rec['iterations']} it, {rec['wall_s']:.0f} s)",
                         flush=True,
                     )
