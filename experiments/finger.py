@@ -260,14 +260,16 @@ def multistart(
 
 
 def best_start(out, task_name: str, model: str):
-    """The lowest-cost controls over the precisions in ``out`` (or None)."""
+    """The controls of the lowest cost over the precisions in ``out`` (J where
+    recorded, else the algorithm's objective), or None."""
     import json
 
     best = None
     for path in sorted(pathlib.Path(out).glob("multistart_*.json")):
         for r in json.loads(path.read_text()):
             if r["task"] == task_name and r["model"] == model:
-                if best is None or r["cost"] < best["cost"]:
+                score = r.get("J", r["cost"])
+                if best is None or score < best.get("J", best["cost"]):
                     best = r
     if best is None:
         return None, None
@@ -288,6 +290,10 @@ def _top(rec, k: int = 3) -> list:
     return sorted(p, key=p.get, reverse=True)[:k]
 
 
+def _J(rec) -> str:
+    return f"{rec['J']:.6g}" if "J" in rec else "-"
+
+
 def multistart_markdown(out) -> str:
     """Best and spread of the final costs per task / model / precision / algo,
     every float64 solve, and the recruitment at each model's best solution."""
@@ -304,16 +310,20 @@ def multistart_markdown(out) -> str:
         "## Several starts",
         "",
         "Start 0: zero commands; start i > 0: uniform commands in [0, 0.3] "
-        "(seed i). Costs are each precision's own (float32 solves end where "
-        "float32 can no longer resolve a decrease, status `stalled`). iLQG uses "
-        "`native_fd`; DDP and SDDP `native_fd2` (the dynamics Hessians by "
-        "central differences of `mjd_transitionFD`'s Jacobians; on this model "
-        "f_ux = f_uu = 0: an Euler step is linear in the commands).",
+        "(seed i). iLQG uses `native_fd`; DDP and SDDP `native_fd2` (the "
+        "dynamics Hessians by differences of `mjd_transitionFD`'s Jacobians, "
+        "one-sided where a perturbation crosses a joint limit; on this model "
+        "f_ux = f_uu = 0: an Euler step is linear in the commands). `objective` "
+        "is what each algorithm minimises: the deterministic cost J for DDP, J "
+        "plus the motor-noise term 1/2 sum c' S c (eq. 8.7) for iLQG and SDDP, "
+        "so only J compares across algorithms. Each precision's own numbers "
+        "(float32 solves end where float32 can no longer resolve a decrease, "
+        "status `stalled`); `-`: a record from before J was recorded.",
         "",
-        "| task | model | precision | algo | starts | best cost (start) | "
-        "worst cost | spread (worst/best - 1) | statuses | FDS peak at best [N] | "
-        "top three tendons at best |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| task | model | precision | algo | starts | best objective (start) | "
+        "J there | worst objective | spread (worst/best - 1) | statuses | "
+        "FDS peak at best [N] | top three tendons at best |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     order = {"ilqr": 0, "ilqg": 1, "ddp": 2, "sddp": 3}
     keys = sorted(
@@ -332,7 +342,7 @@ def multistart_markdown(out) -> str:
         )
         lines.append(
             f"| {key[0]} | {key[1]} | {key[2]} | {key[3]} | {len(group)} | "
-            f"{costs.min():.6g} ({b['start']}) | {costs.max():.6g} | "
+            f"{costs.min():.6g} ({b['start']}) | {_J(b)} | {costs.max():.6g} | "
             f"{costs.max() / costs.min() - 1:.3g} | {statuses} | "
             f"{b['peak_tension_N']['FDS']:.3g} | {' > '.join(_top(b))} |"
         )
@@ -346,30 +356,33 @@ def multistart_markdown(out) -> str:
         "loaded 2-core machine, and the first solve of each task / model / "
         "algorithm includes its compilation):",
         "",
-        "| task | model | start | algo | cost | iterations | status | wall [s] | "
-        "top three tendons |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| task | model | start | algo | objective | J | iterations | status | "
+        "wall [s] | top three tendons |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in f64:
         lines.append(
             f"| {r['task']} | {r['model']} | {r['start']} | {r['algo']} | "
-            f"{r['cost']:.6g} | {r['iterations']} | {r['status']} | "
+            f"{r['cost']:.6g} | {_J(r)} | {r['iterations']} | {r['status']} | "
             f"{r['wall_s']:.0f} | {' > '.join(_top(r))} |"
         )
     lines += [
         "",
-        "Recruitment at each model's lowest cost over all starts, algorithms and "
-        "precisions:",
+        "Recruitment at each model's lowest J over all starts and algorithms "
+        "(float64):",
         "",
     ]
-    for task_name in sorted({r["task"] for r in rows}):
-        best = {}
-        for model in sorted({r["model"] for r in rows if r["task"] == task_name}):
-            group = [r for r in rows if (r["task"], r["model"]) == (task_name, model)]
-            best[model] = min(group, key=lambda r: r["cost"])
+    scored = [r for r in f64 if "J" in r]
+    for task_name in sorted({r["task"] for r in scored}):
+        best, pool = {}, {}
+        for model in sorted({r["model"] for r in scored if r["task"] == task_name}):
+            pool[model] = [
+                r for r in scored if (r["task"], r["model"]) == (task_name, model)
+            ]
+            best[model] = min(pool[model], key=lambda r: r["J"])
         desc = "; ".join(
-            f"{m}: {b['algo']} {b['dtype']} start {b['start']}, cost "
-            f"{b['cost']:.6g}, {' > '.join(_top(b, 4))}"
+            f"{m}: {b['algo']} start {b['start']}, J {b['J']:.6g}, "
+            f"{' > '.join(_top(b, 4))}"
             for m, b in best.items()
         )
         line = f"- {task_name}: {desc}"
@@ -383,18 +396,12 @@ def multistart_markdown(out) -> str:
                 f"differ; as a set they are {'the same' if same else 'different'})"
             )
             for m, r in best.items():  # other near-best solutions of one model
-                near = [
-                    q
-                    for q in rows
-                    if (q["task"], q["model"]) == (task_name, m)
-                    and q is not r
-                    and q["cost"] <= 1.25 * r["cost"]
-                ]
+                near = [q for q in pool[m] if q is not r and q["J"] <= 1.25 * r["J"]]
                 if near:
                     cos = [_cosine(peaks(r), peaks(q)) for q in near]
                     line += (
                         f"; {m}'s {len(near)} other solutions within 25 % of its "
-                        f"best: cosine to it {min(cos):.2f}-{max(cos):.2f}"
+                        f"best J: cosine to it {min(cos):.2f}-{max(cos):.2f}"
                     )
             line += "."
         lines.append(line)

@@ -351,3 +351,37 @@ def test_native_fd2_runs_ddp_as_autodiff_does():
     assert float(b.cost) == pytest.approx(float(a.cost), rel=1e-9)
     with pytest.raises(ValueError, match="native model"):
         make_solver(twin.problem, SolverConfig(variant="ddp", derivatives="native_fd2"))
+
+
+def test_study_merges_records_and_keeps_the_lowest_J(tmp_path):
+    from experiments.finger import _merge_record, _start_order, multistart_markdown
+
+    def rec(algo, start, cost, J, model="A"):
+        peaks = dict.fromkeys(finger.TENDONS, 1.0) | {"FDS": 2.0 + start}
+        return {
+            "task": "finger_flex", "model": model, "dtype": "float64",
+            "algo": algo, "start": start, "cost": cost, "J": J,
+            "iterations": 1, "status": "converged", "wall_s": 0.0,
+            "peak_tension_N": peaks, "joint_errors_rad": {},
+        }  # fmt: skip
+
+    best = tmp_path / "best_finger_flex_A_float64.npz"
+    _merge_record(tmp_path, "float64", rec("ilqg", 0, 3.0, 2.0), np.zeros((2, 7)))
+    _merge_record(tmp_path, "float64", rec("ilqg", 2, 2.5, 1.5), np.ones((2, 7)))
+    # a lower objective but a higher J: not the best controls
+    _merge_record(tmp_path, "float64", rec("ddp", 1, 1.8, 1.8), np.full((2, 7), 2))
+    np.testing.assert_array_equal(np.load(best)["U"], 1.0)
+    # a rerun replaces its record
+    _merge_record(tmp_path, "float64", rec("ddp", 1, 1.2, 1.2), np.full((2, 7), 3))
+    records = json.loads((tmp_path / "multistart_float64.json").read_text())
+    assert [(r["algo"], r["start"], r["J"]) for r in records] == [
+        ("ilqg", 0, 2.0), ("ilqg", 2, 1.5), ("ddp", 1, 1.2)
+    ]  # fmt: skip
+    np.testing.assert_array_equal(np.load(best)["U"], 3.0)
+    # start 0 first, then the best earlier iLQG start, then the rest
+    assert _start_order(records, "finger_flex", "A", "float64", [1, 2, 0, 3]) == [
+        0, 2, 1, 3
+    ]  # fmt: skip
+    md = multistart_markdown(tmp_path)
+    assert "| finger_flex | A | float64 | ddp | 1 | 1.2 (1) | 1.2 |" in md
+    assert "A: ddp start 1, J 1.2" in md
