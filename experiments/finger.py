@@ -392,8 +392,9 @@ def multistart_markdown(out) -> str:
             line += (
                 f"; cosine similarity of the peak-tension vectors "
                 f"{_cosine(peaks(a), peaks(b)):.2f}; the models recruit "
-                f"differently: **{_top(a) != _top(b)}** (top three in order "
-                f"differ; as a set they are {'the same' if same else 'different'})"
+                f"differently: **{_top(a) != _top(b)}** (criterion: the ordered "
+                f"top three differ; as sets they are "
+                f"{'the same' if same else 'different'})"
             )
             for m, r in best.items():  # other near-best solutions of one model
                 near = [q for q in pool[m] if q is not r and q["J"] <= 1.25 * r["J"]]
