@@ -17,6 +17,10 @@ box-QP on the non-negative tendon commands, with ``--derivatives`` (default
 ``<task>_closed_loop.png`` (terminal-error distributions of 100 noisy
 rollouts, closed vs open loop); ``metrics.json`` and ``README.md`` (the
 comparison of the two models).
+
+``--starts N`` (or ``--start-ids``) first runs the multi-start study of
+``--algos`` (iLQG by default; DDP and SDDP get their dynamics Hessians from
+``native_fd2``) and merges it into ``multistart_<precision>.json``.
 """
 
 from __future__ import annotations
@@ -103,42 +107,131 @@ def solve_case(
     return task, res, info
 
 
-def multistart(tasks, models, starts: int, derivatives: str, out, algos=("ilqg",)):
-    """Solve every task / model / algorithm from ``starts`` initial guesses in the
-    current precision (one compilation per task / model / algorithm); write
-    ``multistart_<dtype>.json`` and the best controls
-    ``best_<task>_<model>_<dtype>.npz`` into ``out``; return the records.
+SECOND_ORDER = ("ddp", "sddp")
+_KEY = ("task", "model", "dtype", "algo", "start")
 
-    The first algorithm runs from every start, the others from start 0.
+
+def _provider(algo: str, derivatives: str) -> str:
+    """The derivatives of ``algo``: ``native_fd`` becomes ``native_fd2`` (with the
+    second-order terms) for DDP / SDDP."""
+    if algo in SECOND_ORDER and derivatives == "native_fd":
+        return "native_fd2"
+    return derivatives
+
+
+def _start_order(records, task_name, model, dtype, start_ids):
+    """``start_ids`` with 0 first, then the best earlier iLQG start (so a study
+    cut short has the two that matter), then the rest in the given order."""
+    earlier = [
+        r
+        for r in records
+        if (r["task"], r["model"], r["dtype"], r["algo"])
+        == (task_name, model, dtype, "ilqg")
+        and r["start"] in start_ids
+    ]
+    first = [0] if 0 in start_ids else []
+    if earlier:
+        best = min(earlier, key=lambda r: r["cost"])["start"]
+        first += [best] if best not in first else []
+    return first + [i for i in start_ids if i not in first]
+
+
+def _merge_record(out, dtype: str, rec: dict, U) -> None:
+    """Add ``rec`` to ``multistart_<dtype>.json`` (replacing a record with the same
+    task / model / dtype / algo / start) and, when its deterministic cost ``J``
+    is the lowest of its task / model / dtype, write its controls to
+    ``best_<task>_<model>_<dtype>.npz``.
+
+    Under an exclusive file lock, so studies of different tasks may run in
+    parallel processes into the same folder.
     """
+    import fcntl
+    import json
+    import os
+
+    from experiments.io import write_json, write_npz
+
+    path = out / f"multistart_{dtype}.json"
+    lock = os.open(out, os.O_RDONLY)  # a lock on the folder: no stray lock file
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        old = json.loads(path.read_text()) if path.exists() else []
+        same = lambda r: all(r[k] == rec[k] for k in _KEY)  # noqa: E731
+        peers = [  # records from before J was recorded do not compete
+            r["J"]
+            for r in old
+            if (r["task"], r["model"], r["dtype"])
+            == (rec["task"], rec["model"], rec["dtype"])
+            and not same(r)
+            and "J" in r
+        ]
+        write_json(path, [r for r in old if not same(r)] + [rec])
+        if np.isfinite(rec["J"]) and (not peers or rec["J"] < min(peers)):
+            npz = out / f"best_{rec['task']}_{rec['model']}_{dtype}.npz"
+            write_npz(npz, U=np.asarray(U, np.float64))
+    finally:
+        os.close(lock)  # releases the lock
+
+
+def multistart(
+    tasks, models, starts: int, derivatives: str, out, algos=("ilqg",), start_ids=None
+):
+    """Solve every task / model / algorithm from several initial guesses in the
+    current precision (one compilation per task / model / algorithm).
+
+    Each result is merged into ``out/multistart_<dtype>.json`` (a record per
+    task / model / dtype / algo / start; a rerun replaces its record), and the
+    lowest-cost controls of each task / model / dtype over all algorithms go to
+    ``best_<task>_<model>_<dtype>.npz``. DDP / SDDP with ``native_fd`` use
+    ``native_fd2`` (the dynamics Hessians by differences of the Jacobians).
+
+    Args:
+        tasks, models: the cases.
+        starts: the starts are ``0 .. starts - 1`` (see :func:`start_controls`)
+            unless ``start_ids`` is given; they run in :func:`_start_order`.
+        derivatives: ``native_fd`` or ``autodiff`` (first-order provider).
+        out: output folder (``pathlib.Path``).
+        algos: algorithms, each from every start.
+
+    Returns:
+        The records of this call.
+    """
+    import json
+
     import envs
     from experiments import trajopt
-    from experiments.io import write_json, write_npz
-    from pijax.trajopt import STATUS_NAMES
+    from pijax.trajopt import STATUS_NAMES, trajectory_cost
 
     dt = jnp.result_type(float)
     dtype = jnp.dtype(dt).name
+    start_ids = list(range(starts)) if start_ids is None else list(start_ids)
+    path = out / f"multistart_{dtype}.json"
     records = []
     for task_name in tasks:
         for model in models:
-            best = None
-            for algo in algos:
-                deriv = derivatives if algo in ("ilqr", "ilqg") else "mjx_autodiff"
-                cfg = compose(
-                    task_name,
-                    [
-                        f"algo={algo}",
-                        f"task.moment_arms={model}",
-                        f"algo.derivatives={deriv}",
-                    ],
-                )
-                task = envs.make_task(task_name, **cfg["task"])
-                solver, sp = trajopt.build(cfg["algo"], task)
-                x0 = jnp.asarray(task.x0, dt)
-                for start in range(starts if algo == algos[0] else 1):
+            earlier = json.loads(path.read_text()) if path.exists() else []
+            order = _start_order(earlier, task_name, model, dtype, start_ids)
+            built = {}
+            for start in order:
+                for algo in algos:
+                    deriv = _provider(algo, derivatives)
+                    if algo not in built:
+                        cfg = compose(
+                            task_name,
+                            [
+                                f"algo={algo}",
+                                f"task.moment_arms={model}",
+                                f"algo.derivatives={deriv}",
+                            ],
+                        )
+                        task = envs.make_task(task_name, **cfg["task"])
+                        built[algo] = (task, *trajopt.build(cfg["algo"], task))
+                    task, solver, sp = built[algo]
+                    x0 = jnp.asarray(task.x0, dt)
                     t0 = time.perf_counter()
                     res = solver(x0, start_controls(task, start, dt), task.params, sp)
                     res = jax.block_until_ready(res)
+                    wall, pr = time.perf_counter() - t0, task.params
                     info = task.metrics(res)
                     rec = {
                         "task": task_name,
@@ -150,35 +243,33 @@ def multistart(tasks, models, starts: int, derivatives: str, out, algos=("ilqg",
                         "iterations": int(res.iterations),
                         "status": STATUS_NAMES[int(res.status)],
                         "cost": float(res.cost),
-                        "wall_s": time.perf_counter() - t0,
+                        "J": float(trajectory_cost(task.problem, res.X, res.U, pr)),
+                        "wall_s": wall,
                         "peak_tension_N": info["peak_tension_N"],
                         "joint_errors_rad": info["joint_errors_rad"],
                     }
                     records.append(rec)
                     print(
                         f"{task_name} / {model} / {dtype} / {algo} / start {start}: "
-                        f"cost {rec['cost']:.6g} ({rec['status']}, "
+                        f"cost {rec['cost']:.6g}, J {rec['J']:.6g} ({rec['status']}, "
                         f"{rec['iterations']} it, {rec['wall_s']:.0f} s)",
                         flush=True,
                     )
-                    if algo in ("ilqr", "ilqg") and (
-                        best is None or rec["cost"] < best[0]
-                    ):
-                        best = (rec["cost"], np.asarray(res.U, np.float64))
-                write_json(out / f"multistart_{dtype}.json", records)  # so far
-            write_npz(out / f"best_{task_name}_{model}_{dtype}.npz", U=best[1])
+                    _merge_record(out, dtype, rec, res.U)
     return records
 
 
 def best_start(out, task_name: str, model: str):
-    """The lowest-cost controls over the precisions in ``out`` (or None)."""
+    """The controls of the lowest cost over the precisions in ``out`` (J where
+    recorded, else the algorithm's objective), or None."""
     import json
 
     best = None
     for path in sorted(pathlib.Path(out).glob("multistart_*.json")):
         for r in json.loads(path.read_text()):
             if r["task"] == task_name and r["model"] == model:
-                if best is None or r["cost"] < best["cost"]:
+                score = r.get("J", r["cost"])
+                if best is None or score < best.get("J", best["cost"]):
                     best = r
     if best is None:
         return None, None
@@ -186,9 +277,29 @@ def best_start(out, task_name: str, model: str):
     return best, U["U"]
 
 
+def _peaks(rec, names) -> np.ndarray:
+    return np.array([rec["peak_tension_N"][t] for t in names])
+
+
+def _cosine(a, b) -> float:
+    return float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
+
+
+def _top(rec, k: int = 3) -> list:
+    p = rec["peak_tension_N"]
+    return sorted(p, key=p.get, reverse=True)[:k]
+
+
+def _J(rec) -> str:
+    return f"{rec['J']:.6g}" if "J" in rec else "-"
+
+
 def multistart_markdown(out) -> str:
-    """Best and spread of the final costs per task / model / precision / algo."""
+    """Best and spread of the final costs per task / model / precision / algo,
+    every float64 solve, and the recruitment at each model's best solution."""
     import json
+
+    from envs.finger import TENDONS
 
     rows = []
     for path in sorted(pathlib.Path(out).glob("multistart_*.json")):
@@ -199,32 +310,102 @@ def multistart_markdown(out) -> str:
         "## Several starts",
         "",
         "Start 0: zero commands; start i > 0: uniform commands in [0, 0.3] "
-        "(seed i). Costs are each precision's own (float32 solves end where "
-        "float32 can no longer resolve a decrease, status `stalled`).",
+        "(seed i). iLQG uses `native_fd`; DDP and SDDP `native_fd2` (the "
+        "dynamics Hessians by differences of `mjd_transitionFD`'s Jacobians, "
+        "one-sided where a perturbation crosses a joint limit; on this model "
+        "f_ux = f_uu = 0: an Euler step is linear in the commands). `objective` "
+        "is what each algorithm minimises: the deterministic cost J for DDP, J "
+        "plus the motor-noise term 1/2 sum c' S c (eq. 8.7) for iLQG and SDDP, "
+        "so only J compares across algorithms. Each precision's own numbers "
+        "(float32 solves end where float32 can no longer resolve a decrease, "
+        "status `stalled`); `-`: a record from before J was recorded.",
         "",
-        "| task | model | precision | algo | starts | best cost | worst cost | "
-        "spread (worst/best - 1) | statuses | FDS peak at best [N] | "
-        "top three tendons at best |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| task | model | precision | algo | starts | best objective (start) | "
+        "J there | worst objective | spread (worst/best - 1) | statuses | "
+        "FDS peak at best [N] | top three tendons at best |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    keys = sorted({(r["task"], r["model"], r["dtype"], r["algo"]) for r in rows})
+    order = {"ilqr": 0, "ilqg": 1, "ddp": 2, "sddp": 3}
+    keys = sorted(
+        {(r["task"], r["model"], r["dtype"], r["algo"]) for r in rows},
+        key=lambda k: (k[:3], order.get(k[3], 9)),
+    )
     for key in keys:
         group = [
             r for r in rows if (r["task"], r["model"], r["dtype"], r["algo"]) == key
         ]
         costs = np.array([r["cost"] for r in group])
         b = group[int(np.argmin(costs))]
-        top = sorted(b["peak_tension_N"], key=b["peak_tension_N"].get, reverse=True)
         statuses = ", ".join(
             f"{s} {sum(r['status'] == s for r in group)}"
             for s in sorted({r["status"] for r in group})
         )
         lines.append(
             f"| {key[0]} | {key[1]} | {key[2]} | {key[3]} | {len(group)} | "
-            f"{costs.min():.6g} | {costs.max():.6g} | "
+            f"{costs.min():.6g} ({b['start']}) | {_J(b)} | {costs.max():.6g} | "
             f"{costs.max() / costs.min() - 1:.3g} | {statuses} | "
-            f"{b['peak_tension_N']['FDS']:.3g} | {' > '.join(top[:3])} |"
+            f"{b['peak_tension_N']['FDS']:.3g} | {' > '.join(_top(b))} |"
         )
+    f64 = sorted(
+        (r for r in rows if r["dtype"] == "float64"),
+        key=lambda r: (r["task"], r["model"], r["start"], order.get(r["algo"], 9)),
+    )
+    lines += [
+        "",
+        "Every float64 solve (200 iterations at most; wall time on a shared, "
+        "loaded 2-core machine, and the first solve of each task / model / "
+        "algorithm includes its compilation):",
+        "",
+        "| task | model | start | algo | objective | J | iterations | status | "
+        "wall [s] | top three tendons |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in f64:
+        lines.append(
+            f"| {r['task']} | {r['model']} | {r['start']} | {r['algo']} | "
+            f"{r['cost']:.6g} | {_J(r)} | {r['iterations']} | {r['status']} | "
+            f"{r['wall_s']:.0f} | {' > '.join(_top(r))} |"
+        )
+    lines += [
+        "",
+        "Recruitment at each model's lowest J over all starts and algorithms "
+        "(float64):",
+        "",
+    ]
+    scored = [r for r in f64 if "J" in r]
+    for task_name in sorted({r["task"] for r in scored}):
+        best, pool = {}, {}
+        for model in sorted({r["model"] for r in scored if r["task"] == task_name}):
+            pool[model] = [
+                r for r in scored if (r["task"], r["model"]) == (task_name, model)
+            ]
+            best[model] = min(pool[model], key=lambda r: r["J"])
+        desc = "; ".join(
+            f"{m}: {b['algo']} start {b['start']}, J {b['J']:.6g}, "
+            f"{' > '.join(_top(b, 4))}"
+            for m, b in best.items()
+        )
+        line = f"- {task_name}: {desc}"
+        if len(best) == 2:
+            (a, b), peaks = best.values(), lambda r: _peaks(r, TENDONS)
+            same = set(_top(a)) == set(_top(b))
+            line += (
+                f"; cosine similarity of the peak-tension vectors "
+                f"{_cosine(peaks(a), peaks(b)):.2f}; the models recruit "
+                f"differently: **{_top(a) != _top(b)}** (criterion: the ordered "
+                f"top three differ; as sets they are "
+                f"{'the same' if same else 'different'})"
+            )
+            for m, r in best.items():  # other near-best solutions of one model
+                near = [q for q in pool[m] if q is not r and q["J"] <= 1.25 * r["J"]]
+                if near:
+                    cos = [_cosine(peaks(r), peaks(q)) for q in near]
+                    line += (
+                        f"; {m}'s {len(near)} other solutions within 25 % of its "
+                        f"best J: cosine to it {min(cos):.2f}-{max(cos):.2f}"
+                    )
+            line += "."
+        lines.append(line)
     return "\n".join(lines) + "\n"
 
 
@@ -462,6 +643,12 @@ def comparison_markdown(
     return "\n".join(lines)
 
 
+def _write_text(path, text: str) -> None:
+    from experiments.io import _atomic_write
+
+    _atomic_write(path, lambda fh: fh.write(text.encode()))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="results/finger")
@@ -475,6 +662,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--starts", type=int, default=0, help="multi-start study first")
     ap.add_argument("--algos", nargs="+", default=["ilqg"], help="of the study")
+    ap.add_argument(
+        "--start-ids", nargs="+", type=int, default=None, help="instead of --starts"
+    )
     ap.add_argument("--precision", default="float64", choices=("float64", "float32"))
     ap.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True)
     ap.add_argument(
@@ -488,11 +678,21 @@ def main(argv=None) -> int:
     jax.config.update("jax_enable_x64", args.precision == "float64")
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    if args.starts > 0:
+    if args.starts > 0 or args.start_ids:
         multistart(
-            args.tasks, args.models, args.starts, args.derivatives, out, args.algos
+            args.tasks,
+            args.models,
+            args.starts,
+            args.derivatives,
+            out,
+            args.algos,
+            args.start_ids,
         )
     if not args.figures:
+        readme = out / "README.md"
+        if readme.exists():  # refresh the study's section, keep the figures' part
+            head = readme.read_text().split("## Several starts")[0].rstrip("\n")
+            _write_text(readme, head + "\n\n" + multistart_markdown(out))
         return 0
     if args.precision != "float64":
         raise SystemExit("the figures are float64 (--precision float64)")
@@ -554,7 +754,7 @@ def main(argv=None) -> int:
         cases, studies, compare if args.compare else {}, wall, args.rollouts
     )
     md = md + "\n" + multistart_markdown(out)
-    (out / "README.md").write_text(md)
+    _write_text(out / "README.md", md)
     print(f"wrote {out} in {wall:.0f} s")
     return 0
 
