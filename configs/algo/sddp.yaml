@@ -5,7 +5,7 @@ x64: true                   # float64 (as crocoddyl); false: float32 unless the 
                             #   (cartpole ilqr) above the optimum, where float32 cannot
                             #   measure the decreases left (README, DDP family)
 max_iterations: 200
-derivatives: mjx_autodiff   # autodiff | mjx_autodiff | native_fd (first order only)
+derivatives: mjx_autodiff   # autodiff | mjx_autodiff | native_fd (first order only) | native_fd2 (MuJoCo FD, second order; the finger's choice)
 box: boxqp                  # none | boxqp (Tassa 2014) | clamp_step (thesis Table 8.1)
 eig_fix: false              # thesis 8.2 eigenvalue fix of H (then + eig_lambda)
 eig_lambda: 1.0e-6

@@ -15,7 +15,7 @@ The dynamics derivatives come from a pluggable provider chosen by name:
   no Hessian through ``mjx.step`` to compile.
 
 Noise and cost derivatives are always autodiff (they are user JAX functions).
-All three providers give the same ``A, B`` to finite-difference accuracy.
+All four providers give the same ``A, B`` to finite-difference accuracy.
 """
 
 from __future__ import annotations

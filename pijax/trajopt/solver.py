@@ -93,7 +93,7 @@ class SolverConfig:
 
     Attributes:
         variant: ``"ilqr" | "ilqg" | "ddp" | "sddp"`` (thesis Table 2.1).
-        derivatives: ``"autodiff" | "mjx_autodiff" | "native_fd"``.
+        derivatives: ``"autodiff" | "mjx_autodiff" | "native_fd" | "native_fd2"``.
         box: ``"none"``, ``"boxqp"`` (projected Newton in the backward pass) or
             ``"clamp_step"`` (thesis Table 8.1 step-size reduction).
         max_iterations: iteration cap (also the cost-history length).
@@ -141,7 +141,8 @@ class SolverConfig:
         if self.derivatives == "native_fd" and self.expansion.dynamics_order > 1:
             raise ValueError(
                 f"derivatives='native_fd' gives first-order dynamics only; "
-                f"{self.variant} needs derivatives='autodiff' or 'mjx_autodiff'"
+                f"{self.variant} needs derivatives='autodiff', 'mjx_autodiff' "
+                "or 'native_fd2'"
             )
 
     @property
