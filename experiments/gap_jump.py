@@ -31,14 +31,12 @@ import os
 import pathlib
 import time
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering; read at mujoco import
+import jax.numpy as jnp
+import numpy as np
 
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-import pijax  # noqa: F401, E402  (XLA flags before any JAX computation)
-from experiments import io, plots  # noqa: E402
-from pijax import engine  # noqa: E402
+import pijax  # noqa: F401  (XLA flags before any JAX computation)
+from experiments import io, plots
+from pijax import engine
 
 ALGOS = ("pi2", "power", "reinforce")
 TOTAL_ROLLOUTS = 100  # thesis 6.4.4: 100 trials per run
@@ -173,6 +171,9 @@ def summary_of(metrics_list: list[dict]) -> dict:
 
 
 def main(argv=None) -> None:
+    # offscreen MuJoCo rendering; MuJoCo reads MUJOCO_GL when it is first
+    # imported (with the task, below), and a user's choice stands
+    os.environ.setdefault("MUJOCO_GL", "egl")
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
     p.add_argument("--runs", type=int, default=10)

@@ -144,7 +144,7 @@ def _python(code: str, **env) -> subprocess.CompletedProcess:
 def test_imports_choose_no_backend_and_a_users_choice_stands():
     r = _python(
         "import os, matplotlib, experiments.plots, experiments.plots_arms, "
-        "experiments.arms\n"
+        "experiments.arms, experiments.gap_jump\n"
         "assert matplotlib.rcParams._get_backend_or_none() is None\n"
         "assert 'MUJOCO_GL' not in os.environ\n"
         "assert experiments.plots.plt.get_backend().lower() == 'agg'\n"
