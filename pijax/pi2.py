@@ -48,7 +48,12 @@ from pijax.exploration import (
     noise_pattern,
 )
 from pijax.learner import Batch, HeldNoise, Learner, Samples
-from pijax.task import EpisodicTask, constant_basis
+from pijax.task import (
+    EpisodicTask,
+    constant_basis,
+    cost_to_go,
+    forcing_coefficients,
+)
 from pijax.weighting import range_weights
 
 
@@ -166,21 +171,6 @@ def _path_costs(batch: Batch, theta, R, coef, gg, g_theta=None) -> jax.Array:
     return batch.phi[:, None, None] + cost_to_go(state_part)
 
 
-# Above this many steps the cost-to-go is a cumulative sum; up to it, a product
-# with the [N, N] upper-triangular ones (fewer passes on CPU: measured 0.19 ms
-# against 0.31-0.39 ms for [10, 15, 50, 10], benchmarks/pi2_throughput.py).
-_TRIANGULAR_MAX_STEPS = 256
-
-
-def cost_to_go(x: jax.Array) -> jax.Array:
-    """``sum_{j >= i} x[:, j]`` along axis 1 of ``x: [K, N, ...]`` (eq. 6.23)."""
-    n = x.shape[1]
-    if n > _TRIANGULAR_MAX_STEPS:
-        return jax.lax.cumsum(x, axis=1, reverse=True)
-    upper = jnp.triu(jnp.ones((n, n), x.dtype))  # upper[i, j] = 1 for j >= i
-    return jnp.einsum("ij,kj...->ki...", upper, x)
-
-
 def pi2_weights(
     S: jax.Array, h: jax.Array, valid: jax.Array | None = None
 ) -> jax.Array:
@@ -229,12 +219,8 @@ def pi2_delta_held(batch: Batch, theta, R, activation, h, basis) -> jax.Array:
             samples); theta: ``[D, B]``; R: ``[D]``; activation: ``[N, D, B]``;
         h: sensitivity; basis: the task's constant ``g_t: [N, D, B]``.
     """
-    gg = jnp.sum(basis * basis, axis=-1)  # [N, D]
-    g_theta = jnp.einsum("ndb,db->nd", basis, theta)
-    # g^T eps_t = g^T theta_t - g^T theta = f_t - g^T theta: the rollouts' own
-    # forcing, [K, N, D]; M eps_t = g_t coef
-    g_eps = batch.forcing - g_theta
-    coef = jnp.where(gg > 0, g_eps / jnp.where(gg > 0, gg, 1.0), 0.0)
+    # M eps_t = g_t coef, from the roll-outs' own forcing, [K, N, D]
+    coef, gg, g_theta = forcing_coefficients(batch.forcing, basis, theta)
     S = _path_costs(batch, theta, R, coef, gg, g_theta)  # eq. 6.23, [K, N, D]
     P = pi2_weights(S, h, batch.valid)  # eqs 6.22, 6.27, [K, N, D]
     # eqs 6.24-6.25 at once: sum_i w_i g_i sum_k P coef / sum_i w_i

@@ -79,6 +79,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from pijax.task import cost_to_go
 from pijax.weighting import effective_sample_size, exp_weights, range_weights
 
 MODES = ("iterative", "passive")
@@ -551,7 +552,7 @@ def make_pi_control(
         the whole-path cost broadcast to every step (``"path"``)."""
         if config.plan_weights == "path":
             return jnp.sum(run, 1, keepdims=True) + phi[:, None]
-        return jnp.flip(jnp.cumsum(jnp.flip(run, 1), 1), 1) + phi[:, None]
+        return cost_to_go(run) + phi[:, None]
 
     def update(state: PIControlState, x_init, params: PIControlParams, V_sample=None):
         """One iteration; ``V_sample`` (passive mode) is the sampling nominal."""

@@ -78,7 +78,12 @@ from pijax.exploration import (
     noise_pattern,
 )
 from pijax.learner import Batch, HeldNoise, Learner, Samples
-from pijax.task import EpisodicTask, constant_basis
+from pijax.task import (
+    EpisodicTask,
+    constant_basis,
+    cost_to_go,
+    forcing_coefficients,
+)
 
 SCORES = ("projected", "parameter")
 COSTS_TO_GO = ("average", "sum")
@@ -294,15 +299,6 @@ def scores(batch: Batch, ctx: EstimatorContext) -> jax.Array:
     return step_scores(batch.eps, ctx.onset, ctx.sigma)
 
 
-def _coefficients(batch: Batch, ctx: EstimatorContext) -> jax.Array:
-    # fast path: M_t eps_t = g_t c_t with c_t = (f_t - g_t^T theta) / g_t^T g_t,
-    # f_t the roll-out's own forcing; [K, N, D]
-    g = ctx.basis
-    gg = jnp.sum(g * g, axis=-1)
-    ge = batch.forcing - jnp.einsum("ndb,db->nd", g, ctx.theta)
-    return jnp.where(gg > 0, ge / jnp.where(gg > 0, gg, 1.0), 0.0)
-
-
 def summed_scores(batch: Batch, ctx: EstimatorContext) -> jax.Array:
     """``sum_t psi_t`` of :func:`scores`, ``[K, D, B]`` (both paths).
 
@@ -313,7 +309,7 @@ def summed_scores(batch: Batch, ctx: EstimatorContext) -> jax.Array:
     if ctx.basis is None:
         return jnp.sum(scores(batch, ctx), axis=1)
     if ctx.score == "projected":
-        c = _coefficients(batch, ctx)
+        c = forcing_coefficients(batch.forcing, ctx.basis, ctx.theta)[0]
         return jnp.einsum("knd,ndb->kdb", c, ctx.basis) / ctx.sigma**2
     return perturbations(batch, ctx) / ctx.sigma**2
 
@@ -334,7 +330,7 @@ def scores_times(
         b = optimal_baseline(psi, value, w)  # [N, D, B]
         return jnp.sum(psi * (value[:, :, None, None] - b), axis=1)
     if ctx.score == "projected":
-        c = _coefficients(batch, ctx)  # [K, N, D]
+        c = forcing_coefficients(batch.forcing, ctx.basis, ctx.theta)[0]
         b = optimal_baseline(c, value[:, :, None], w)  # [N, D]
         terms = c * (value[:, :, None] - b)
         return jnp.einsum("knd,ndb->kdb", terms, ctx.basis) / ctx.sigma**2
@@ -372,8 +368,7 @@ def costs_to_go(batch: Batch, average: bool = False) -> jax.Array:
     term of the sum).
     """
     r = batch.q + batch.control
-    to_go = jnp.flip(jnp.cumsum(jnp.flip(r, axis=1), axis=1), axis=1)
-    S = batch.phi[:, None] + to_go
+    S = batch.phi[:, None] + cost_to_go(r)
     if average:
         n = r.shape[1]
         S = S / (n - jnp.arange(n, dtype=S.dtype))

@@ -119,6 +119,25 @@ def trajectory_cost(result: RolloutResult, theta_t: jax.Array, R: jax.Array):
     return result.phi + jnp.sum(result.q) + jnp.sum(control_cost(theta_t, R))
 
 
+# Above this many steps the cost-to-go is a cumulative sum; up to it, a product
+# with the [N, N] upper-triangular ones (fewer passes on CPU: measured 0.19 ms
+# against 0.31-0.39 ms for [10, 15, 50, 10], benchmarks/pi2_throughput.py).
+_TRIANGULAR_MAX_STEPS = 256
+
+
+def cost_to_go(x: jax.Array) -> jax.Array:
+    """``sum_{j >= i} x[:, j]`` along axis 1 of ``x: [K, N, ...]``.
+
+    The cost from step ``i`` on of every roll-out: PI2's eq. 6.23, GPOMDP's
+    eq. 5.10, path-integral control's per-step weights (Table 4.1).
+    """
+    n = x.shape[1]
+    if n > _TRIANGULAR_MAX_STEPS:
+        return jax.lax.cumsum(x, axis=1, reverse=True)
+    upper = jnp.triu(jnp.ones((n, n), x.dtype))  # upper[i, j] = 1 for j >= i
+    return jnp.einsum("ij,kj...->ki...", upper, x)
+
+
 def batch_rollouts(task: EpisodicTask, theta_t: jax.Array) -> RolloutResult:
     """The named batching layer: ``[K, N, D, B]`` parameters -> batched results."""
     return jax.vmap(task.rollout)(theta_t)
@@ -136,6 +155,24 @@ def held_forcing(
     return jnp.einsum("ndb,kdb->knd", basis, centre) + jnp.einsum(
         "ndb,kdb->knd", basis * pattern, z
     )
+
+
+def forcing_coefficients(forcing: jax.Array, basis: jax.Array, theta: jax.Array):
+    """``(c, g^T g, g^T theta)`` with ``M_t eps_t = g_t c_t``, from the forcing.
+
+    A roll-out driven by ``f_t = g_t^T theta_t`` explores ``g_t^T eps_t = f_t -
+    g_t^T theta``, so its projected noise (Table 6.1's ``M_t eps_t`` with
+    isotropic ``R``) is ``g_t c_t``, ``c_t = (f_t - g_t^T theta) / g_t^T g_t``
+    (0 where ``g_t = 0``): the fast path's per-step coefficient, ``[K, N, D]``.
+
+    Args:
+        forcing: ``[K, N, D]``; basis: the constant ``g_t: [N, D, B]``;
+        theta: ``[D, B]``.
+    """
+    gg = jnp.sum(basis * basis, axis=-1)  # [N, D]
+    g_theta = jnp.einsum("ndb,db->nd", basis, theta)
+    c = jnp.where(gg > 0, (forcing - g_theta) / jnp.where(gg > 0, gg, 1.0), 0.0)
+    return c, gg, g_theta
 
 
 def batch_rollouts_forcing(task: ForcingTask, forcing: jax.Array) -> RolloutResult:

@@ -18,6 +18,7 @@ from hypothesis.extra.numpy import arrays
 from envs import kinematic
 from pijax import dmp, pi2
 from pijax import learner as learner_lib
+from pijax import task as task_lib
 from pijax.exploration import (
     make_held_sampler,
     most_active_mask,
@@ -90,12 +91,14 @@ def test_time_average_of_a_constant_update_is_that_constant():
     )
 
 
-@pytest.mark.parametrize("n", [7, pi2._TRIANGULAR_MAX_STEPS + 3])
+@pytest.mark.parametrize("n", [7, task_lib._TRIANGULAR_MAX_STEPS + 3])
 def test_cost_to_go_is_the_reverse_cumulative_sum(n):
     # both strategies (triangular product, cumulative sum) against a loop
     x = np.random.default_rng(0).normal(size=(3, n, 2))
     expected = np.stack([x[:, i:].sum(axis=1) for i in range(n)], axis=1)
-    np.testing.assert_allclose(pi2.cost_to_go(jnp.asarray(x)), expected, atol=1e-11)
+    np.testing.assert_allclose(
+        task_lib.cost_to_go(jnp.asarray(x)), expected, atol=1e-11
+    )
 
 
 def test_active_basis_noise_is_held_while_a_basis_is_most_active():
