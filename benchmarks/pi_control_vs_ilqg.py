@@ -28,8 +28,6 @@ import time
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
-from hydra import compose, initialize_config_dir  # noqa: E402
-from omegaconf import OmegaConf  # noqa: E402
 
 import pijax  # noqa: F401  (XLA flags)
 
@@ -39,15 +37,9 @@ sys.path.insert(0, str(ROOT))
 import envs  # noqa: E402
 from experiments import pi_control as pic_runner  # noqa: E402
 from experiments import trajopt as trajopt_runner  # noqa: E402
+from experiments.repro.configs import composed as _cfg  # noqa: E402
 from pijax import pi_control as pc  # noqa: E402
 from pijax.trajopt.problem import Problem, rollout  # noqa: E402
-
-
-def _cfg(overrides):
-    with initialize_config_dir(version_base=None, config_dir=str(ROOT / "configs")):
-        return OmegaConf.to_container(
-            compose("config", overrides=overrides), resolve=True
-        )
 
 
 def timed(fn, *args, repeats=1):

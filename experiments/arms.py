@@ -39,17 +39,9 @@ SNAPSHOT = {"arm3_waypoints": 30, "arm6_waypoint": 30, "door": 6}
 
 def compose(task_name: str, overrides=()) -> dict:
     """The runner's resolved config for ``task=<task_name> algo=pi2``."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
+    from experiments.repro import configs
 
-    from experiments.run import _plain
-
-    conf = pathlib.Path(__file__).resolve().parents[1] / "configs"
-    with initialize_config_dir(version_base=None, config_dir=str(conf)):
-        cfg = hydra_compose(
-            "config", overrides=[f"task={task_name}", "algo=pi2", *overrides]
-        )
-    return _plain(cfg)
+    return configs.composed([f"task={task_name}", "algo=pi2", *overrides])
 
 
 def learn(task, learner, params, n_runs: int, n_updates: int, seed: int = 0):

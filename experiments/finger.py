@@ -43,17 +43,27 @@ MODEL_LABEL = {"A": "model A (An et al. 1983)", "B": "model B (Valero-Cuevas 199
 
 def compose(task_name: str, overrides=()) -> dict:
     """The runner's resolved config for ``task=<task_name> algo=ilqg``."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
+    from experiments.repro import configs
 
-    from experiments.run import _plain
+    return configs.composed([f"task={task_name}", "algo=ilqg", *overrides])
 
-    conf = pathlib.Path(__file__).resolve().parents[1] / "configs"
-    with initialize_config_dir(version_base=None, config_dir=str(conf)):
-        cfg = hydra_compose(
-            "config", overrides=[f"task={task_name}", "algo=ilqg", *overrides]
-        )
-    return _plain(cfg)
+
+def build_case(task_name: str, model: str, algo: str, derivatives: str):
+    """``(task, solver, solver_params)`` of one task / moment-arm model /
+    algorithm / derivative provider, built as the runner builds them."""
+    import envs
+    from experiments import trajopt
+
+    cfg = compose(
+        task_name,
+        [
+            f"algo={algo}",
+            f"task.moment_arms={model}",
+            f"algo.derivatives={derivatives}",
+        ],
+    )
+    task = envs.make_task(task_name, **cfg["task"])
+    return (task, *trajopt.build(cfg["algo"], task))
 
 
 def start_controls(task, start: int, dtype) -> jnp.ndarray:
@@ -73,19 +83,9 @@ def solve_case(
 
     ``U0`` (``[T, 7]``) is the initial guess (the task's zero commands if None).
     """
-    import envs
     from experiments import trajopt
 
-    cfg = compose(
-        task_name,
-        [
-            f"algo={algo}",
-            f"task.moment_arms={model}",
-            f"algo.derivatives={derivatives}",
-        ],
-    )
-    task = envs.make_task(task_name, **cfg["task"])
-    solver, sp = trajopt.build(cfg["algo"], task)
+    task, solver, sp = build_case(task_name, model, algo, derivatives)
     dtype = jnp.result_type(float)
     x0 = jnp.asarray(task.x0, dtype)
     U0 = task.initial_controls(dtype) if U0 is None else jnp.asarray(U0, dtype)
@@ -198,8 +198,6 @@ def multistart(
     """
     import json
 
-    import envs
-    from experiments import trajopt
     from pijax.trajopt import STATUS_NAMES, trajectory_cost
 
     dt = jnp.result_type(float)
@@ -216,16 +214,7 @@ def multistart(
                 for algo in algos:
                     deriv = _provider(algo, derivatives)
                     if algo not in built:
-                        cfg = compose(
-                            task_name,
-                            [
-                                f"algo={algo}",
-                                f"task.moment_arms={model}",
-                                f"algo.derivatives={deriv}",
-                            ],
-                        )
-                        task = envs.make_task(task_name, **cfg["task"])
-                        built[algo] = (task, *trajopt.build(cfg["algo"], task))
+                        built[algo] = build_case(task_name, model, algo, deriv)
                     task, solver, sp = built[algo]
                     x0 = jnp.asarray(task.x0, dt)
                     t0 = time.perf_counter()

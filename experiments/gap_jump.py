@@ -47,17 +47,9 @@ OVERRIDES = {"power": ["algo.rollouts=10"], "reinforce": ["algo.rollouts=10"]}
 
 def compose(algo: str, overrides=()) -> dict:
     """The runner's resolved config for ``task=gap_jump algo=<algo>``."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
+    from experiments.repro import configs
 
-    from experiments.run import _plain
-
-    conf = pathlib.Path(__file__).resolve().parents[1] / "configs"
-    with initialize_config_dir(version_base=None, config_dir=str(conf)):
-        cfg = hydra_compose(
-            "config", overrides=["task=gap_jump", f"algo={algo}", *overrides]
-        )
-    return _plain(cfg)
+    return configs.composed(["task=gap_jump", f"algo={algo}", *overrides])
 
 
 def rollout_axis(learner, updates: int, reuse: int) -> np.ndarray:

@@ -89,26 +89,18 @@ def test_bad_settings_are_refused():
 
 @pytest.mark.slow
 def test_runner_runs_mppi_closed_loop_on_the_pendulum(tmp_path):
-    import pathlib
-
-    from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
-
     from experiments import pi_control as runner
+    from experiments.repro import configs
 
-    root = pathlib.Path(__file__).resolve().parents[1]
-    with initialize_config_dir(version_base=None, config_dir=str(root / "configs")):
-        cfg = compose(
-            "config",
-            overrides=[
-                "task=pendulum",
-                "algo=mppi",
-                "algo.samples=16",
-                "algo.horizon=10",
-                "algo.steps=5",
-            ],
-        )
-    cfg = OmegaConf.to_container(cfg, resolve=True)
+    cfg = configs.composed(
+        [
+            "task=pendulum",
+            "algo=mppi",
+            "algo.samples=16",
+            "algo.horizon=10",
+            "algo.steps=5",
+        ]
+    )
     assert cfg["algo"]["noise"] == 1.0  # the tuned value for this task
     m = runner.run_mppi(cfg, tmp_path)
     assert m["closed_loop_steps"] == 5 and np.isfinite(m["final_cost"])

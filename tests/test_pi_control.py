@@ -293,26 +293,18 @@ def test_nan_samples_get_zero_weight_and_are_counted():
 
 @pytest.mark.slow
 def test_runner_solves_a_pendulum_with_pi_control(tmp_path):
-    import pathlib
-
-    from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
-
     from experiments import pi_control as runner
+    from experiments.repro import configs
 
-    root = pathlib.Path(__file__).resolve().parents[1]
-    with initialize_config_dir(version_base=None, config_dir=str(root / "configs")):
-        cfg = compose(
-            "config",
-            overrides=[
-                "task=pendulum",
-                "task.horizon=30",
-                "algo=pi_control",
-                "algo.samples=80",
-                "algo.iterations=3",
-            ],
-        )
-    cfg = OmegaConf.to_container(cfg, resolve=True)
+    cfg = configs.composed(
+        [
+            "task=pendulum",
+            "task.horizon=30",
+            "algo=pi_control",
+            "algo.samples=80",
+            "algo.iterations=3",
+        ]
+    )
     m = runner.run(cfg, tmp_path)
     assert m["rollouts"] == 240 and np.isfinite(m["final_cost"])
     assert len(m["effective_sample_size"]) == 3

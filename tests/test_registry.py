@@ -9,11 +9,10 @@ each algorithm with one cheap task of its kind.
 import pathlib
 
 import pytest
-from hydra import compose, initialize_config_dir
-from omegaconf import OmegaConf
 
 import envs
 from experiments.registry import ALGORITHMS, TASK_KIND_FOR_FAMILY
+from experiments.repro import configs
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
@@ -31,9 +30,7 @@ EXTRA_ALGO = {"pi_control": ["task.dynamics=jax"]}
 def _build(overrides):
     from experiments.run import build
 
-    with initialize_config_dir(version_base=None, config_dir=str(CONFIGS)):
-        cfg = compose("config", overrides=overrides)
-    plain = OmegaConf.to_container(cfg, resolve=True)
+    plain = configs.composed(overrides)
     return plain, build(plain)
 
 

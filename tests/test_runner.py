@@ -8,11 +8,11 @@ import sys
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
+from experiments.repro import configs
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-CONFIGS = str(ROOT / "configs")
 
 
 def _cli(*args, cwd):
@@ -27,10 +27,7 @@ def _cli(*args, cwd):
     )
 
 
-def _compose(overrides):
-    with initialize_config_dir(version_base=None, config_dir=CONFIGS):
-        cfg = compose("config", overrides=overrides)
-    return OmegaConf.to_container(cfg, resolve=True)
+_compose = configs.composed
 
 
 SMALL = [

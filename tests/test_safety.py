@@ -17,11 +17,10 @@ import sys
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
-from omegaconf import OmegaConf
+
+from experiments.repro import configs
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-CONFIGS = str(ROOT / "configs")
 
 
 def _cli(*args, cwd, umask=None):
@@ -41,10 +40,7 @@ def _cli(*args, cwd, umask=None):
             os.umask(old)
 
 
-def _compose(overrides):
-    with initialize_config_dir(version_base=None, config_dir=CONFIGS):
-        cfg = compose("config", overrides=overrides)
-    return OmegaConf.to_container(cfg, resolve=True)
+_compose = configs.composed
 
 
 def _snapshot(folder: pathlib.Path) -> dict:

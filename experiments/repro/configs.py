@@ -26,6 +26,13 @@ SWEEPS = {
 }
 
 
+def composed(overrides=()) -> dict:
+    """The whole resolved config of ``pijax-run <overrides>``, a plain dict."""
+    with initialize_config_dir(str(CONFIGS), version_base=None):
+        cfg = compose("config", list(overrides))
+    return OmegaConf.to_container(cfg, resolve=True)
+
+
 def load(task: str, algo: str, overrides=()) -> tuple[dict, dict]:
     """``(task_cfg, algo_cfg)`` as plain dicts, composed as ``pijax-run`` does.
 
@@ -34,9 +41,7 @@ def load(task: str, algo: str, overrides=()) -> tuple[dict, dict]:
         overrides: further Hydra overrides, e.g. ``["task.dof=2",
             "algo.rollouts=2"]``.
     """
-    with initialize_config_dir(str(CONFIGS), version_base=None):
-        cfg = compose("config", [f"task={task}", f"algo={algo}", *overrides])
-    plain = OmegaConf.to_container(cfg, resolve=True)
+    plain = composed([f"task={task}", f"algo={algo}", *overrides])
     return plain["task"], plain["algo"]
 
 
