@@ -129,19 +129,24 @@ def test_sign_conventions_torques_and_excursions(spec):
     assert np.all(flexed[:2] < 0) and np.all(flexed[2:4] > 0)
 
 
+def _finger_states(rng, n: int) -> np.ndarray:
+    """``n`` finger states inside the joint ranges (MCP, PIP, DIP) and off the
+    limits: angles, velocities, tendon activations in [0, 1], ``[n, 13]``."""
+    return np.concatenate(
+        [
+            rng.uniform(0.2, 1.0, (n, 3)),
+            rng.normal(size=(n, 3)),
+            rng.uniform(0, 1, (n, 7)),
+        ],
+        axis=1,
+    )
+
+
 def test_mjx_step_and_providers_with_tendon_activations():
     task = finger.finger_flex(moment_arms="B", duration=0.01)  # T = 2
     problem, params, m = task.problem, task.params, task.mj_model
     rng = np.random.default_rng(1)
-    # inside the joint ranges (MCP, PIP, DIP) and off the limits
-    X = np.concatenate(
-        [
-            rng.uniform(0.2, 1.0, (3, 3)),
-            rng.normal(size=(3, 3)),
-            rng.uniform(0, 1, (3, 7)),
-        ],
-        axis=1,
-    )
+    X = _finger_states(rng, 3)
     U = rng.uniform(0.0, 1.0, (2, 7))
     d = mujoco.MjData(m)
     d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = X[0, :3], X[0, 3:6], X[0, 6:], U[0]
@@ -306,14 +311,7 @@ def test_native_fd2_second_derivatives():
     assert _second_differences_agree(model, Xc, Uc, rtol=1e-5) > 1e-2
     # 3. the finger (13 states, tendon activations, joint limits) inside its
     # ranges: Jacobians ~80, measured error 5e-7 of the largest term
-    Xf = np.concatenate(
-        [
-            rng.uniform(0.2, 1.0, (3, 3)),
-            rng.normal(size=(3, 3)),
-            rng.uniform(0, 1, (3, 7)),
-        ],
-        axis=1,
-    )
+    Xf = _finger_states(rng, 3)
     Uf = rng.uniform(0.0, 1.0, (3, 7))
     _second_differences_agree(finger.load_finger(moment_arms="B"), Xf, Uf, 1e-5)
     # 4. 0.5 mrad inside the PIP's limit (the flexing start is on it): the limit

@@ -51,6 +51,7 @@ def test_native_and_mjx_give_the_same_initial_cost():
     push-off, flight, landing on the far platform) gives the same cost and
     final nose position on both backends, to 1e-9 relative and 1e-9 m in
     float64 (measured: ~1e-15; results/gap_jump/README.md)."""
+
     def cost_and_nose(task, theta):  # one traced roll-out per backend
         sim = task.simulate(theta)
         q, phi = task.cost_terms(sim)  # the parameter cost is backend-free
