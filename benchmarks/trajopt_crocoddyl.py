@@ -147,36 +147,40 @@ def _profile(task, variant, x0s, sp):
     config = SolverConfig(variant, max_iterations=200)
     e = VARIANTS[variant]
     inf = jnp.full(2, jnp.inf)
-    init, body = _machinery(p, config, params, sp, x0s.dtype)
+    init, body, _ = _machinery(p, config, params, sp, x0s.dtype)
     U = jnp.zeros((T, 2))
 
-    def start(x0):  # the state after one iteration: a typical nominal
-        return body(init(x0, U))
+    def start(x0):  # the state after one iteration (a typical nominal), and
+        s = body(init(x0, U))  # its expansion
+        return s, linearize(p, s.X, s.U, params, e)
 
-    states = jax.jit(jax.vmap(start))(x0s)
-    bwds = jax.vmap(lambda s: backward_pass(s.lin, s.U, 0.0, 0.0, -inf, inf, s.U, e))(
-        states
+    states, lins = jax.jit(jax.vmap(start))(x0s)
+    bwds = jax.vmap(lambda s, lin: backward_pass(lin, s.U, 0.0, 0.0, -inf, inf, s.U, e))(
+        states, lins
     )
 
-    def trial(k, s):
-        Xn, Un = _forward(p, s.X, s.U, k, s.K, 1.0, params, -inf, inf, False)
+    def trial(k, s, K):
+        Xn, Un = _forward(p, s.X, s.U, k, K, 1.0, params, -inf, inf, False)
         return trajectory_cost(p, Xn, Un, params)
 
     parts = {
         "linearize": (
             lambda U, X: linearize(p, X, U, params, e),
-            lambda s, b: (s.U, s.X),
+            lambda s, lin, b: (s.U, s.X),
         ),
         "backward pass": (  # (U enters the box-QP only: nudge lin)
             lambda lin, U: backward_pass(lin, U, 0.0, 0.0, -inf, inf, U, e),
-            lambda s, b: (s.lin, s.U),
+            lambda s, lin, b: (lin, s.U),
         ),
-        "one line-search trial": (trial, lambda s, b: (b.k, s)),
+        "one line-search trial": (
+            lambda k, s, K: trial(k, s, K),
+            lambda s, lin, b: (b.k, s, b.K),
+        ),
     }
     rows = []
     for name, (fn, pick) in parts.items():
-        one = pick(*jax.tree.map(lambda a: a[0], (states, bwds)))
-        many = pick(states, bwds)
+        one = pick(*jax.tree.map(lambda a: a[0], (states, lins, bwds)))
+        many = pick(states, lins, bwds)
         rows.append((name, _in_jit(fn, one), _in_jit(jax.vmap(fn), many)))
     return rows
 

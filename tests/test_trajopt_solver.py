@@ -12,6 +12,7 @@ from envs.trajopt_tasks import unicycle
 from experiments.trajopt import settings
 from pijax.trajopt import (
     CONVERGED,
+    DEFAULT_TOLERANCES,
     INFEASIBLE_BOX,
     MAX_ITERATIONS,
     STALLED,
@@ -345,9 +346,12 @@ def test_unicycle_converged_means_optimal_in_crocoddyls_iteration_count():
         np.testing.assert_allclose(out.cost, ref.cost, rtol=1e-6, err_msg=variant)
         # crocoddyl's DDP needs 8 iterations from (-1, -1, 1) (benchmarks/)
         assert int(out.iterations[0]) <= 10, (variant, int(out.iterations[0]))
-        # the certificate holds at the returned solution
-        assert np.all(np.asarray(out.grad) <= 1e-6)
-        assert np.all(np.asarray(out.expected_reduction) <= 1e-9 * np.asarray(out.cost))
+        # the certificate (the default tolerances) holds at the returned solution
+        tol_fun, tol_grad = DEFAULT_TOLERANCES["float64"]
+        assert np.all(np.asarray(out.grad) <= tol_grad)
+        assert np.all(
+            np.asarray(out.expected_reduction) <= tol_fun * np.asarray(out.cost)
+        )
         # only real decreases are accepted
         for h, n in zip(out.cost_history, out.iterations, strict=True):
             assert np.all(np.diff(np.asarray(h)[: int(n) + 1]) <= 0.0), variant

@@ -16,7 +16,7 @@ mu_factor: 1.6              # delta_0 of the Tassa 2012 mu schedule
 alphas: null                # null: 2^-k, k = 0..9 (crocoddyl's), largest first
 accept_ratio: 0.1           # accept a real decrease >= this fraction of the expected
 tol_fun: null               # converged: expected reduction <= tol_fun |J| at mu <= mu_min
-tol_grad: null              #   and max |Q_u| <= tol_grad (null: 1e-9, 1e-6 in float64;
+tol_grad: null              #   and max |Q_u| <= tol_grad (null: 1e-9, 1e-5 in float64;
                             #   1e-7, 1e-5 in float32, pijax.trajopt.DEFAULT_TOLERANCES)
 boxqp_iterations: 25
 mjx_batch_size: 50

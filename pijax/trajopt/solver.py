@@ -178,7 +178,12 @@ class SolverParams(NamedTuple):
 
 # Defaults per precision. float32 resolves a relative decrease of ~1e-7 at best,
 # and its |Q_u| floors at ~1e-6 on the pendulum swing-up (measured), hence 1e-5.
-DEFAULT_TOLERANCES = {"float64": (1e-9, 1e-6), "float32": (1e-7, 1e-5)}
+# In float64, max |Q_u| <= 1e-5 is stricter than where crocoddyl's default stop
+# (expected reduction < 1e-9) ends its unicycle (max |Q_u| = 1.7e-5) and puts
+# all 100 unicycle starts of benchmarks/trajopt_crocoddyl.py within 4e-11
+# (relative) of their tightly converged cost (1e-6 did within 3e-13, with 15 %
+# more iterations); the pendulum and cart-pole certificates bind on tol_fun.
+DEFAULT_TOLERANCES = {"float64": (1e-9, 1e-5), "float32": (1e-7, 1e-5)}
 
 
 def _number(name, value, low, high, low_open, high_open, text):
@@ -289,11 +294,14 @@ class TrajOptResult(NamedTuple):
 
 
 class _State(NamedTuple):
+    """The loop state. ``lin``, ``k``, ``K`` and ``S`` are ``None`` where the
+    iteration does not need them (:func:`_machinery`'s ``lean`` state)."""
+
     X: jax.Array
     U: jax.Array
-    lin: Linearization
-    k: jax.Array
-    K: jax.Array
+    lin: Linearization | None
+    k: jax.Array | None
+    K: jax.Array | None
     mu: jax.Array
     delta: jax.Array
     cost: jax.Array
@@ -371,14 +379,30 @@ def _mu_down(mu, delta, sp: SolverParams):
 
 
 def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
-    """The solver's two pieces for one problem: ``init(x0, U0) -> _State`` and
-    one iteration ``body(state) -> _State``."""
+    """The solver's three pieces for one problem: ``init(x0, U0) -> _State``,
+    one iteration ``body(state) -> _State`` and ``finish(state) ->
+    TrajOptResult``.
+
+    The loop carries only what the next iteration reads. With ``autodiff``
+    derivatives the expansion is recomputed from ``(X, U)`` at the start of
+    each iteration rather than carried (a rejected step repeats a cheap
+    linearisation), and the gains and value Hessians of the result come from
+    one backward pass at the final trajectory in ``finish`` (the same numbers
+    the last iteration computed: the same inputs); the box-QP's warm start
+    ``k`` and the noise term's ``S`` are carried only where they are used.
+    Under ``vmap`` every carried array is copied and selected per iteration
+    (measured: 20 % of a batched unicycle solve for the expansion alone).
+    """
     expansion = config.expansion
     eps = jnp.finfo(dtype).eps
     lower, upper = problem.bounds(dtype)
     use_boxqp = config.box == "boxqp" and problem.bounded
     clamp_step = config.box == "clamp_step" and problem.bounded
     clip = problem.bounded and config.box != "none"
+    lean = config.derivatives == "autodiff"  # host / MJX expansions are dear
+    noisy = expansion.noise_order > 0 and problem.noise is not None
+    carry_k = use_boxqp or not lean
+    carry_S = noisy or not lean
 
     def lin_of(X, U):
         return linearize(
@@ -437,16 +461,15 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
         U0 = jnp.clip(U0, lower, upper) if clip else U0
         X0 = rollout(problem, x0, U0, params)
         J0 = trajectory_cost(problem, X0, U0, params)
-        lin0 = lin_of(X0, U0)
         T, n, m = U0.shape[0], x0.shape[0], U0.shape[1]
         history = jnp.full((config.max_iterations + 1,), jnp.nan, dtype).at[0].set(J0)
         bad0 = ~jnp.isfinite(J0)
         return _State(
             X=X0,
             U=U0,
-            lin=lin0,
-            k=jnp.zeros_like(U0),
-            K=jnp.zeros((T, m, n), dtype),
+            lin=None if lean else lin_of(X0, U0),
+            k=jnp.zeros_like(U0) if carry_k else None,
+            K=None if lean else jnp.zeros((T, m, n), dtype),
             mu=sp.mu_init,
             delta=jnp.ones((), dtype),
             cost=J0,
@@ -454,17 +477,22 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
             it=jnp.zeros((), jnp.int32),
             done=bad0,
             status=jnp.where(bad0, DIVERGED, MAX_ITERATIONS).astype(jnp.int32),
-            S=jnp.zeros((T + 1, n, n), dtype),
+            S=jnp.zeros((T + 1, n, n), dtype) if carry_S else None,
             expected=jnp.full((), jnp.inf, dtype),
             grad=jnp.full((), jnp.inf, dtype),
         )
 
     def body(s: _State) -> _State:
-        mu, delta, bwd = regularised_backward(s.lin, s.U, s.mu, s.delta, s.k)
-        # Re-base the current expected cost on the new S (eq. 8.7, last line).
-        S = jnp.where(bwd.ok, bwd.Vxx, s.S)
-        J_cur = s.cost - _noise_cost(problem, s.X, s.U, s.S, params, expansion)
-        J_cur = J_cur + _noise_cost(problem, s.X, s.U, S, params, expansion)
+        lin_s = lin_of(s.X, s.U) if lean else s.lin
+        k_warm = s.k if carry_k else jnp.zeros_like(s.U)
+        mu, delta, bwd = regularised_backward(lin_s, s.U, s.mu, s.delta, k_warm)
+        if carry_S:
+            # Re-base the current expected cost on the new S (eq. 8.7, last line).
+            S = jnp.where(bwd.ok, bwd.Vxx, s.S)
+            J_cur = s.cost - _noise_cost(problem, s.X, s.U, s.S, params, expansion)
+            J_cur = J_cur + _noise_cost(problem, s.X, s.U, S, params, expansion)
+        else:
+            S, J_cur = None, s.cost
 
         # The certificate, before any step (module docstring).
         Qu = _projected_gradient(bwd.Qu, s.U, lower, upper) if clip else bwd.Qu
@@ -545,7 +573,10 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
 
         X = jnp.where(accept, X_new, s.X)
         U = jnp.where(accept, U_new, s.U)
-        lin = jax.lax.cond(accept, lin_of, lambda X, U: s.lin, X, U)
+        if lean:
+            lin = None
+        else:
+            lin = jax.lax.cond(accept, lin_of, lambda X, U: s.lin, X, U)
         mu_d, delta_d = _mu_down(mu, delta, sp)
         mu_u, delta_u = _mu_up(mu, delta, sp)
         mu = jnp.where(accept, mu_d, jnp.where(failed, mu_u, mu))
@@ -574,8 +605,8 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
             X=X,
             U=U,
             lin=lin,
-            k=jnp.where(bwd.ok, bwd.k, s.k),
-            K=jnp.where(bwd.ok, bwd.K, s.K),
+            k=jnp.where(bwd.ok, bwd.k, s.k) if carry_k else None,
+            K=None if lean else jnp.where(bwd.ok, bwd.K, s.K),
             mu=mu,
             delta=delta,
             cost=cost,
@@ -588,24 +619,31 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
             grad=grad,
         )
 
-    return init, body
+    def finish(s: _State) -> TrajOptResult:
+        k, K, Vxx = s.k, s.K, s.S
+        if lean:  # the last iteration's backward pass, recomputed
+            k_warm = s.k if carry_k else jnp.zeros_like(s.U)
+            _, _, bwd = regularised_backward(
+                lin_of(s.X, s.U), s.U, s.mu, s.delta, k_warm
+            )
+            k, K = bwd.k, bwd.K
+            Vxx = s.S if carry_S else bwd.Vxx
+        return TrajOptResult(
+            X=s.X,
+            U=s.U,
+            k=k,
+            K=K,
+            cost=s.cost,
+            cost_history=s.history,
+            iterations=s.it,
+            mu=s.mu,
+            status=s.status,
+            Vxx=Vxx,
+            expected_reduction=s.expected,
+            grad=s.grad,
+        )
 
-
-def _result(state: _State) -> TrajOptResult:
-    return TrajOptResult(
-        X=state.X,
-        U=state.U,
-        k=state.k,
-        K=state.K,
-        cost=state.cost,
-        cost_history=state.history,
-        iterations=state.it,
-        mu=state.mu,
-        status=state.status,
-        Vxx=state.S,
-        expected_reduction=state.expected,
-        grad=state.grad,
-    )
+    return init, body, finish
 
 
 def solve(
@@ -615,9 +653,9 @@ def solve(
 
     Never raises inside ``jit``: failures are reported in ``status``.
     """
-    init, body = _machinery(problem, config, params, sp, x0.dtype)
+    init, body, finish = _machinery(problem, config, params, sp, x0.dtype)
     state = jax.lax.while_loop(lambda s: ~s.done, body, init(x0, U0))
-    return _result(state)
+    return finish(state)
 
 
 def make_solver(problem: Problem, config: SolverConfig) -> Callable:
@@ -643,8 +681,10 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int = 8):
     ``vmap`` of a ``while_loop`` runs every problem until the slowest one is
     done. Here the vmapped loop advances all unfinished problems by at most
     ``chunk`` iterations, then the unfinished ones are gathered into the next,
-    smaller batch (a power of 4, padded with copies; one compilation per
-    size). The results equal ``vmap(solve)``'s up to rounding (XLA's code
+    smaller batch (the next power of 2, padded with copies; one compilation
+    per size: a batch's cost per iteration grows about linearly with its size
+    plus a fixed part, so powers of 2 waste at most half a batch, measured
+    16 % faster than powers of 4 on the unicycle benchmark). The results equal ``vmap(solve)``'s up to rounding (XLA's code
     differs with the batch size), so an iteration count can differ by one
     where a certificate number sits at its tolerance.
 
@@ -665,7 +705,7 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int = 8):
     @jax.jit
     def advance(states, idx, params, sp):
         sub = jax.tree.map(lambda a: a[idx], states)
-        _, body = pieces(params, sp, states.X.dtype)
+        _, body, _ = pieces(params, sp, states.X.dtype)
 
         def guarded(s):  # finished problems stay as they are
             return jax.tree.map(lambda a, b: jnp.where(s.done, a, b), s, body(s))
@@ -679,14 +719,18 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int = 8):
         sub, _ = jax.lax.while_loop(again, step, (sub, 0))
         return jax.tree.map(lambda a, b: a.at[idx].set(b), states, sub)
 
+    @jax.jit
+    def finish(states, params, sp):
+        return jax.vmap(pieces(params, sp, states.X.dtype)[2])(states)
+
     def run(X0, U0, params, sp) -> TrajOptResult:
         states = init(X0, U0, params, sp)
         n = X0.shape[0]
         while True:
             active = np.flatnonzero(~np.asarray(states.done))
             if active.size == 0:
-                return _result(states)
-            size = min(n, 4 ** int(np.ceil(np.log(active.size) / np.log(4))))
+                return finish(states, params, sp)
+            size = min(n, 1 << int(active.size - 1).bit_length())
             idx = jnp.asarray(np.resize(active, size))
             states = advance(states, idx, params, sp)
 
