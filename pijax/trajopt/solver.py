@@ -378,7 +378,9 @@ def _mu_down(mu, delta, sp: SolverParams):
     return jnp.where(mu > sp.mu_min, mu, 0.0), delta
 
 
-def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
+def _machinery(
+    problem: Problem, config: SolverConfig, params, sp, dtype, lean_gains=False
+):
     """The solver's three pieces for one problem: ``init(x0, U0) -> _State``,
     one iteration ``body(state) -> _State`` and ``finish(state) ->
     TrajOptResult``.
@@ -386,12 +388,15 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
     The loop carries only what the next iteration reads. With ``autodiff``
     derivatives the expansion is recomputed from ``(X, U)`` at the start of
     each iteration rather than carried (a rejected step repeats a cheap
-    linearisation), and the gains and value Hessians of the result come from
-    one backward pass at the final trajectory in ``finish`` (the same numbers
-    the last iteration computed: the same inputs); the box-QP's warm start
-    ``k`` and the noise term's ``S`` are carried only where they are used.
-    Under ``vmap`` every carried array is copied and selected per iteration
-    (measured: 20 % of a batched unicycle solve for the expansion alone).
+    linearisation). With ``lean_gains`` (the batch solver) the gains and
+    value Hessians of the result also come from one backward pass at the final
+    trajectory in ``finish`` (for a certified solution the numbers the last
+    iteration computed: the same inputs) instead of being carried; the
+    box-QP's warm start ``k`` and the noise term's ``S`` are carried only where
+    they are used. Under ``vmap`` every carried array is copied and selected
+    per iteration (measured on the batched unicycle: 20 % of the solve for the
+    expansion, 15 % for ``k``, ``K`` and ``S``); for one problem carrying them
+    costs less than the extra backward pass.
     """
     expansion = config.expansion
     eps = jnp.finfo(dtype).eps
@@ -401,8 +406,9 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
     clip = problem.bounded and config.box != "none"
     lean = config.derivatives == "autodiff"  # host / MJX expansions are dear
     noisy = expansion.noise_order > 0 and problem.noise is not None
-    carry_k = use_boxqp or not lean
-    carry_S = noisy or not lean
+    carry_k = use_boxqp or not (lean and lean_gains)
+    carry_S = noisy or not (lean and lean_gains)
+    carry_K = not (lean and lean_gains)
 
     def lin_of(X, U):
         return linearize(
@@ -469,7 +475,7 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
             U=U0,
             lin=None if lean else lin_of(X0, U0),
             k=jnp.zeros_like(U0) if carry_k else None,
-            K=None if lean else jnp.zeros((T, m, n), dtype),
+            K=jnp.zeros((T, m, n), dtype) if carry_K else None,
             mu=sp.mu_init,
             delta=jnp.ones((), dtype),
             cost=J0,
@@ -606,7 +612,7 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
             U=U,
             lin=lin,
             k=jnp.where(bwd.ok, bwd.k, s.k) if carry_k else None,
-            K=None if lean else jnp.where(bwd.ok, bwd.K, s.K),
+            K=jnp.where(bwd.ok, bwd.K, s.K) if carry_K else None,
             mu=mu,
             delta=delta,
             cost=cost,
@@ -621,7 +627,7 @@ def _machinery(problem: Problem, config: SolverConfig, params, sp, dtype):
 
     def finish(s: _State) -> TrajOptResult:
         k, K, Vxx = s.k, s.K, s.S
-        if lean:  # the last iteration's backward pass, recomputed
+        if not carry_K:  # the last iteration's backward pass, recomputed
             k_warm = s.k if carry_k else jnp.zeros_like(s.U)
             _, _, bwd = regularised_backward(
                 lin_of(s.X, s.U), s.U, s.mu, s.delta, k_warm
@@ -696,7 +702,7 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int = 8):
     _check_int("chunk", chunk, 1)
 
     def pieces(params, sp, dtype):
-        return _machinery(problem, config, params, sp, dtype)
+        return _machinery(problem, config, params, sp, dtype, lean_gains=True)
 
     @jax.jit
     def init(X0, U0, params, sp):
