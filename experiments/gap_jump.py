@@ -78,6 +78,82 @@ def learn(algo: str, runs: int, seed: int, overrides=()):
     return task, res, x, wall, cfg
 
 
+TUNE_SEED = 1  # the grid rule's seed: not the reported runs' (--seed 0)
+TUNE_RUNS = 3
+
+
+def tune(algo: str, seed: int = TUNE_SEED, runs: int = TUNE_RUNS) -> dict:
+    """The fixed grid rule: every point of ``algo``'s tuning grid
+    (``configs/sweep``, :func:`experiments.repro.configs.grid`) for ``runs``
+    runs of 100 roll-outs under ``seed``, in one vmapped call (every point sees
+    the same keys); the chosen point has the lowest mean final noiseless cost.
+
+    Returns ``{"keys", "points": [{point, final_mean, finals}], "chosen"}``,
+    points sorted best first (a point with a non-finite final cost last).
+    """
+    import envs
+    from experiments.registry import get_algorithm
+    from experiments.repro import configs
+
+    cfg = compose(algo, OVERRIDES.get(algo, []))
+    task = envs.make_task("gap_jump", **cfg["task"])
+    points = configs.grid(algo)
+    built = [get_algorithm(algo).build({**cfg["algo"], **p}, task) for p in points]
+    learner = built[0][0]
+    reuse = int(cfg["algo"].get("reuse", 0))
+    updates = (TOTAL_ROLLOUTS - reuse) // learner.n_new_rollouts
+    res = engine.run_batched(
+        learner,
+        task,
+        engine.stack_params([prm for _, prm in built]),
+        seed=seed,
+        runs=runs,
+        updates=updates,
+        grid=True,
+    )
+    final = np.asarray(res.curve)[..., -1]  # [G, R]
+    rows = [
+        {
+            "point": p,
+            "final_mean": float(np.mean(f)) if np.all(np.isfinite(f)) else np.inf,
+            "finals": f,
+        }
+        for p, f in zip(points, final, strict=True)
+    ]
+    rows.sort(key=lambda r: r["final_mean"])
+    return {"seed": seed, "runs": runs, "points": rows, "chosen": rows[0]["point"]}
+
+
+def seed_study(noises, seeds, runs: int = 10) -> list[dict]:
+    """PI2 (configured schedule) at each exploration std over ``runs`` runs
+    per seed: the per-run nose gain over the demonstration, whole body beyond,
+    final cost; the distribution behind the "+10 cm in 8 of 10 runs" point."""
+    out = []
+    for noise in noises:
+        for seed in seeds:
+            task, res, _, _, _ = learn("pi2", runs, seed, (f"algo.noise={noise}",))
+            demo = task.metrics(task.theta_demo)["nose_progress"]
+            fin = summary_of([task.metrics(th) for th in res.theta])
+            gain = np.asarray(fin["nose_progress"]) - demo
+            out.append(
+                {
+                    "noise": noise,
+                    "seed": seed,
+                    "nose_gain_m": gain,
+                    "whole_body_beyond": fin["whole_body_beyond"],
+                    "final_cost": res.curve[:, -1],
+                    "initial_cost": res.curve[:, 0],
+                }
+            )
+            print(
+                f"study noise {noise:g} seed {seed}: gain {gain.mean() * 100:.1f} cm, "
+                f"{int(np.sum(gain >= 0.10))}/{runs} at +10 cm, "
+                f"{sum(fin['whole_body_beyond'])}/{runs} beyond",
+                flush=True,
+            )
+    return out
+
+
 def jump_frames(task, qpos: np.ndarray, n_frames: int, size=(360, 200)):
     """Side-view RGB frames of ``qpos: [T, nq]`` (``None`` without OpenGL)."""
     import mujoco
@@ -179,9 +255,36 @@ def main(argv=None) -> None:
         default=[0.3],
         help="extra PI2 runs at these exploration stds, beside the configured one",
     )
+    p.add_argument(
+        "--tune",
+        action="store_true",
+        help="only the grid rule (seed 1, 3 runs) of every learner: tuning.json",
+    )
+    p.add_argument(
+        "--study",
+        action="store_true",
+        help="only PI2's per-run distribution over --study-seeds and "
+        "--study-noise: study.json",
+    )
+    p.add_argument("--study-seeds", type=int, nargs="+", default=[1, 2, 3])
+    p.add_argument("--study-noise", type=float, nargs="+", default=[0.03, 0.1, 0.3])
     a = p.parse_args(argv)
     if a.runs < 1:
         raise SystemExit("gap_jump: error: --runs must be >= 1")
+    if a.tune or a.study:
+        out = pathlib.Path(a.out)
+        out.mkdir(parents=True, exist_ok=True)
+        if a.tune:
+            tuned = {}
+            for algo in a.algos:
+                tuned[algo] = tune(algo)
+                best = tuned[algo]["points"][0]
+                print(f"tune {algo}: {best['point']} final {best['final_mean']:.0f}")
+            io.write_json(out / "tuning.json", tuned)
+        if a.study:
+            rows = seed_study(a.study_noise, a.study_seeds, a.runs)
+            io.write_json(out / "study.json", {"runs": a.runs, "rows": rows})
+        return
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
 
