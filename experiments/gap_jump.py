@@ -27,6 +27,7 @@ on this one). Writes into
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import pathlib
 import time
@@ -59,8 +60,9 @@ def rollout_axis(learner, updates: int, reuse: int) -> np.ndarray:
     return np.concatenate([[0], reuse + k * np.arange(1, updates + 1)])
 
 
-def learn(algo: str, runs: int, seed: int, overrides=()):
-    """Build ``algo`` on ``gap_jump`` as the runner does and run it."""
+def learn(algo: str, runs: int, seed: int, overrides=(), rollouts=None):
+    """Build ``algo`` on ``gap_jump`` as the runner does and run it for
+    ``rollouts`` roll-outs per run (default :data:`TOTAL_ROLLOUTS`)."""
     import envs
     from experiments.registry import get_algorithm
 
@@ -68,7 +70,8 @@ def learn(algo: str, runs: int, seed: int, overrides=()):
     task = envs.make_task("gap_jump", **cfg["task"])
     learner, params = get_algorithm(algo).build(cfg["algo"], task)
     reuse = int(cfg["algo"].get("reuse", 0))
-    updates = (TOTAL_ROLLOUTS - reuse) // learner.n_new_rollouts
+    total = TOTAL_ROLLOUTS if rollouts is None else rollouts
+    updates = (total - reuse) // learner.n_new_rollouts
     t0 = time.perf_counter()
     res = engine.run_batched(
         learner, task, params, seed=seed, runs=runs, updates=updates
@@ -79,25 +82,18 @@ def learn(algo: str, runs: int, seed: int, overrides=()):
 
 
 TUNE_SEED = 1  # the grid rule's seed: not the reported runs' (--seed 0)
-TUNE_RUNS = 3
+TUNE_RUNS = (3, 10)  # every grid point, then the finalists
+TUNE_FINALISTS = 4
 
 
-def tune(algo: str, seed: int = TUNE_SEED, runs: int = TUNE_RUNS) -> dict:
-    """The fixed grid rule: every point of ``algo``'s tuning grid
-    (``configs/sweep``, :func:`experiments.repro.configs.grid`) for ``runs``
-    runs of 100 roll-outs under ``seed``, in one vmapped call (every point sees
-    the same keys); the chosen point has the lowest mean final noiseless cost.
-
-    Returns ``{"keys", "points": [{point, final_mean, finals}], "chosen"}``,
-    points sorted best first (a point with a non-finite final cost last).
-    """
+def _grid_finals(algo: str, points: list[dict], seed: int, runs: int) -> np.ndarray:
+    """Final noiseless costs ``[G, R]`` of ``algo`` at every grid point, one
+    vmapped call (every point sees the same keys), 100 roll-outs per run."""
     import envs
     from experiments.registry import get_algorithm
-    from experiments.repro import configs
 
     cfg = compose(algo, OVERRIDES.get(algo, []))
     task = envs.make_task("gap_jump", **cfg["task"])
-    points = configs.grid(algo)
     built = [get_algorithm(algo).build({**cfg["algo"], **p}, task) for p in points]
     learner = built[0][0]
     reuse = int(cfg["algo"].get("reuse", 0))
@@ -111,46 +107,81 @@ def tune(algo: str, seed: int = TUNE_SEED, runs: int = TUNE_RUNS) -> dict:
         updates=updates,
         grid=True,
     )
-    final = np.asarray(res.curve)[..., -1]  # [G, R]
+    return np.asarray(res.curve)[..., -1]
+
+
+def _ranked(points, finals) -> list[dict]:
     rows = [
         {
             "point": p,
             "final_mean": float(np.mean(f)) if np.all(np.isfinite(f)) else np.inf,
             "finals": f,
         }
-        for p, f in zip(points, final, strict=True)
+        for p, f in zip(points, finals, strict=True)
     ]
-    rows.sort(key=lambda r: r["final_mean"])
-    return {"seed": seed, "runs": runs, "points": rows, "chosen": rows[0]["point"]}
+    return sorted(rows, key=lambda r: r["final_mean"])
 
 
-def seed_study(noises, seeds, runs: int = 10) -> list[dict]:
-    """PI2 (configured schedule) at each exploration std over ``runs`` runs
-    per seed: the per-run nose gain over the demonstration, whole body beyond,
-    final cost; the distribution behind the "+10 cm in 8 of 10 runs" point."""
+def tune(algo: str, seed: int = TUNE_SEED, runs=TUNE_RUNS) -> dict:
+    """The fixed grid rule, on a seed other than the reported runs': every
+    point of ``algo``'s tuning grid (``configs/sweep``,
+    :func:`experiments.repro.configs.grid`) for ``runs[0]`` runs of 100
+    roll-outs, then the :data:`TUNE_FINALISTS` best for ``runs[1]`` runs; the
+    chosen point has the lowest mean final noiseless cost in the second stage
+    (three runs alone pick 0.1 or 0.3 for PI2 depending on the seed).
+
+    Returns ``{"seed", "runs", "grid": rows, "finalists": rows, "chosen"}``,
+    rows ``{point, final_mean, finals}`` sorted best first (non-finite last).
+    """
+    from experiments.repro import configs
+
+    points = configs.grid(algo)
+    grid = _ranked(points, _grid_finals(algo, points, seed, runs[0]))
+    top = [r["point"] for r in grid[:TUNE_FINALISTS]]
+    finalists = _ranked(top, _grid_finals(algo, top, seed, runs[1]))
+    return {
+        "seed": seed,
+        "runs": list(runs),
+        "grid": grid,
+        "finalists": finalists,
+        "chosen": finalists[0]["point"],
+    }
+
+
+def seed_study(
+    noises, seeds, runs: int = 10, decays=(1.0,), rollouts=TOTAL_ROLLOUTS
+) -> list[dict]:
+    """PI2 (configured schedule) at each exploration std and annealing factor
+    (``sigma decay^n``) over ``runs`` runs per seed: the per-run nose gain over
+    the demonstration, whole body beyond, final cost; the distribution behind
+    the "+10 cm in 8 of 10 runs" point."""
     out = []
-    for noise in noises:
-        for seed in seeds:
-            task, res, _, _, _ = learn("pi2", runs, seed, (f"algo.noise={noise}",))
-            demo = task.metrics(task.theta_demo)["nose_progress"]
-            fin = summary_of([task.metrics(th) for th in res.theta])
-            gain = np.asarray(fin["nose_progress"]) - demo
-            out.append(
-                {
-                    "noise": noise,
-                    "seed": seed,
-                    "nose_gain_m": gain,
-                    "whole_body_beyond": fin["whole_body_beyond"],
-                    "final_cost": res.curve[:, -1],
-                    "initial_cost": res.curve[:, 0],
-                }
-            )
-            print(
-                f"study noise {noise:g} seed {seed}: gain {gain.mean() * 100:.1f} cm, "
-                f"{int(np.sum(gain >= 0.10))}/{runs} at +10 cm, "
-                f"{sum(fin['whole_body_beyond'])}/{runs} beyond",
-                flush=True,
-            )
+    for noise, decay, seed in itertools.product(noises, decays, seeds):
+        over = (f"algo.noise={noise}", f"algo.decay={decay}")
+        task, res, _, _, _ = learn("pi2", runs, seed, over, rollouts)
+        demo = task.metrics(task.theta_demo)["nose_progress"]
+        fin = summary_of([task.metrics(th) for th in res.theta])
+        gain = np.asarray(fin["nose_progress"]) - demo
+        out.append(
+            {
+                "noise": noise,
+                "decay": decay,
+                "rollouts": rollouts,
+                "seed": seed,
+                "nose_gain_m": gain,
+                "whole_body_beyond": fin["whole_body_beyond"],
+                "final_cost": res.curve[:, -1],
+                "initial_cost": res.curve[:, 0],
+            }
+        )
+        print(
+            f"study noise {noise:g} decay {decay:g} seed {seed}, {rollouts} "
+            "roll-outs: gain "
+            f"{gain.mean() * 100:.1f} cm, "
+            f"{int(np.sum(gain >= 0.10))}/{runs} at +10 cm, "
+            f"{sum(fin['whole_body_beyond'])}/{runs} beyond",
+            flush=True,
+        )
     return out
 
 
@@ -258,15 +289,15 @@ def main(argv=None) -> None:
     p.add_argument(
         "--tune",
         action="store_true",
-        help="only the grid rule (seed 1, 3 runs) of every learner: tuning.json",
+        help="only the grid rule (seed 1) of every learner: tuning.json",
     )
     p.add_argument(
         "--study",
         action="store_true",
-        help="only PI2's per-run distribution over --study-seeds and "
-        "--study-noise: study.json",
+        help="only PI2's per-run distribution over --study-seeds, --study-noise "
+        "and --study-decay: study_<rollouts>.json",
     )
-    p.add_argument("--study-seeds", type=int, nargs="+", default=[1, 2, 3])
+    p.add_argument("--study-seeds", type=int, nargs="+", default=[1, 2])
     p.add_argument("--study-noise", type=float, nargs="+", default=[0.03, 0.1, 0.3])
     a = p.parse_args(argv)
     if a.runs < 1:
@@ -278,12 +309,21 @@ def main(argv=None) -> None:
             tuned = {}
             for algo in a.algos:
                 tuned[algo] = tune(algo)
-                best = tuned[algo]["points"][0]
-                print(f"tune {algo}: {best['point']} final {best['final_mean']:.0f}")
+                for stage in ("grid", "finalists"):
+                    for r in tuned[algo][stage][:TUNE_FINALISTS]:
+                        print(
+                            f"tune {algo} {stage}: {r['point']} final mean "
+                            f"{r['final_mean']:.0f}",
+                            flush=True,
+                        )
             io.write_json(out / "tuning.json", tuned)
         if a.study:
-            rows = seed_study(a.study_noise, a.study_seeds, a.runs)
-            io.write_json(out / "study.json", {"runs": a.runs, "rows": rows})
+            rows = seed_study(
+                a.study_noise, a.study_seeds, a.runs, a.study_decay, a.study_rollouts
+            )
+            io.write_json(
+                out / f"study_{a.study_rollouts}.json", {"runs": a.runs, "rows": rows}
+            )
         return
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
