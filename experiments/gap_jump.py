@@ -298,7 +298,11 @@ def main(argv=None) -> None:
         "and --study-decay: study_<rollouts>.json",
     )
     p.add_argument("--study-seeds", type=int, nargs="+", default=[1, 2])
-    p.add_argument("--study-noise", type=float, nargs="+", default=[0.03, 0.1, 0.3])
+    p.add_argument(
+        "--study-noise", type=float, nargs="+", default=[0.05, 0.1, 0.2, 0.3]
+    )
+    p.add_argument("--study-decay", type=float, nargs="+", default=[1.0, 0.9])
+    p.add_argument("--study-rollouts", type=int, default=TOTAL_ROLLOUTS)
     a = p.parse_args(argv)
     if a.runs < 1:
         raise SystemExit("gap_jump: error: --runs must be >= 1")
