@@ -238,6 +238,10 @@ def servo_reference(a: jax.Array, substeps: int) -> jax.Array:
     return out.reshape((-1, a.shape[-1]))
 
 
+# metrics only: after the jump's 1.0 s the servos hold the final pose this long
+# (the learned jumps still move at 1.0 s: 0.08-0.34 m/s at the nose)
+REST_HOLD = 0.5
+
 STAND_FOOT_Z = -0.126  # standing: foot centre 12.6 cm below the hip
 
 
@@ -315,14 +319,25 @@ class GapJumpTask:
     def reference(self, theta_t: jax.Array) -> dmp.DMPTrajectory:
         return dmp.rollout(self.dmp, self.q_start, self.goal_q, theta_t)
 
-    def simulate(self, theta_t: jax.Array) -> JumpSim:
+    def simulate(self, theta_t: jax.Array, hold: float = 0.0) -> JumpSim:
+        """The jump of ``theta_t: [N, D, B]`` (or ``[D, B]``), ``qpos [N + 1, 19]``
+        at the servo steps; ``hold`` s more with the servos holding the DMP's
+        final pose (zero velocity) extend ``qpos`` (for the pose at rest)."""
         theta_t = jnp.asarray(theta_t)
         if theta_t.ndim == 2:
             theta_t = jnp.broadcast_to(theta_t, (self.spec.n_steps,) + theta_t.shape)
         ref = self.reference(theta_t)
-        kp = jnp.asarray(self.kp, ref.y.dtype)
-        kd = jnp.asarray(self.kd, ref.y.dtype)
         y, yd = (servo_reference(a, self.substeps) for a in (ref.y, ref.yd))
+        n_hold = int(round(hold / self.settings.dt))
+        kp, kd = self.kp, self.kd
+        if n_hold:
+            y = jnp.concatenate([y, jnp.broadcast_to(ref.y[-1], (n_hold, 12))])
+            yd = jnp.concatenate([yd, jnp.zeros((n_hold, 12), yd.dtype)])
+            kp, kd = (
+                np.concatenate([g, np.repeat(g[-1:], n_hold, 0)]) for g in (kp, kd)
+            )
+        kp = jnp.asarray(kp, ref.y.dtype)
+        kd = jnp.asarray(kd, ref.y.dtype)
         ctrl = physics.pd_controls(kp, kd, y, yd)
         return JumpSim(self.physics.rollout(ctrl).qpos, ref)
 
@@ -367,7 +382,10 @@ class GapJumpTask:
         tail past the far edge, body above the platform and tilted less than
         0.5 rad, i.e. on its feet), ``fell`` (body
         centre below the platform top or upside down), ``max_roll``,
-        ``max_yaw`` (rad), ``cost`` (total noiseless cost); plus counts.
+        ``max_yaw`` (rad), ``cost`` (total noiseless cost); the same jump
+        with the servos holding the final pose :data:`REST_HOLD` s longer:
+        ``nose_progress_at_rest``, ``whole_body_beyond_at_rest`` and
+        ``nose_settle`` (nose motion during the hold, m); plus counts.
         """
         theta = np.asarray(theta)
         if theta.ndim == 2:
@@ -388,6 +406,9 @@ class GapJumpTask:
         if not np.all(np.isfinite(qpos)):
             return {
                 "nose_progress": float("nan"),
+                "nose_progress_at_rest": float("nan"),
+                "whole_body_beyond_at_rest": False,
+                "nose_settle": float("nan"),
                 "body_progress": float("nan"),
                 "x_nose": float("nan"),
                 "whole_body_beyond": False,
@@ -396,7 +417,25 @@ class GapJumpTask:
                 "max_yaw": float("nan"),
                 "cost": float("nan"),
             }
-        return {**self.pose_metrics(qpos), "cost": float(noiseless_cost(self, th))}
+        end = self.pose_metrics(qpos)
+        rest = np.asarray(self.simulate(th, hold=REST_HOLD).qpos, float)
+        at_rest = {
+            "nose_progress_at_rest": float("nan"),
+            "whole_body_beyond_at_rest": False,
+            "nose_settle": float("nan"),
+        }
+        if np.all(np.isfinite(rest)):
+            m = self.pose_metrics(rest)
+            at_rest = {
+                "nose_progress_at_rest": m["nose_progress"],
+                "whole_body_beyond_at_rest": m["whole_body_beyond"],
+                "nose_settle": m["x_nose"] - end["x_nose"],
+            }
+        return {
+            **end,
+            **at_rest,
+            "cost": float(noiseless_cost(self, th)),
+        }
 
     def pose_metrics(self, qpos: np.ndarray) -> dict[str, Any]:
         """Metrics of a state trajectory ``qpos: [N + 1, 19]`` (see :meth:`metrics`)."""

@@ -4,6 +4,8 @@ Usage::
 
     python -m experiments.gap_jump                  # PI2, PoWER, REINFORCE; 10 runs
     python -m experiments.gap_jump --algos pi2 --runs 2 --out /tmp/gj
+    python -m experiments.gap_jump --tune    # the grid rule on seed 1: tuning.json
+    python -m experiments.gap_jump --study   # PI2 over seeds 1, 2: study_100.json
 
 Each learner is built exactly as the runner builds it (Hydra config
 ``task=gap_jump algo=<name>``: ``configs/task/gap_jump.yaml`` and the
@@ -159,9 +161,10 @@ def seed_study(
     for noise, decay, seed in itertools.product(noises, decays, seeds):
         over = (f"algo.noise={noise}", f"algo.decay={decay}")
         task, res, _, _, _ = learn("pi2", runs, seed, over, rollouts)
-        demo = task.metrics(task.theta_demo)["nose_progress"]
+        demo = task.metrics(task.theta_demo)
         fin = summary_of([task.metrics(th) for th in res.theta])
-        gain = np.asarray(fin["nose_progress"]) - demo
+        gain = np.asarray(fin["nose_progress"]) - demo["nose_progress"]
+        rest = np.asarray(fin["nose_progress_at_rest"])
         out.append(
             {
                 "noise": noise,
@@ -169,6 +172,7 @@ def seed_study(
                 "rollouts": rollouts,
                 "seed": seed,
                 "nose_gain_m": gain,
+                "nose_gain_at_rest_m": rest - demo["nose_progress_at_rest"],
                 "whole_body_beyond": fin["whole_body_beyond"],
                 "final_cost": res.curve[:, -1],
                 "initial_cost": res.curve[:, 0],
@@ -262,9 +266,18 @@ def plot_fig6_4b(path, curves: dict[str, tuple], title: str = "") -> None:
 
 
 def summary_of(metrics_list: list[dict]) -> dict:
-    keys = ("nose_progress", "body_progress", "x_nose", "max_roll", "max_yaw")
+    keys = (
+        "nose_progress",
+        "body_progress",
+        "x_nose",
+        "max_roll",
+        "max_yaw",
+        "nose_progress_at_rest",
+        "nose_settle",
+    )
     out = {k: [m[k] for m in metrics_list] for k in keys}
-    out["whole_body_beyond"] = [bool(m["whole_body_beyond"]) for m in metrics_list]
+    for k in ("whole_body_beyond", "whole_body_beyond_at_rest"):
+        out[k] = [bool(m[k]) for m in metrics_list]
     out["fell"] = [bool(m["fell"]) for m in metrics_list]
     return out
 
@@ -366,6 +379,12 @@ def main(argv=None) -> None:
         r["nose_gain_m"] = gain
         r["runs_gain_ge_10cm"] = int(np.sum(gain >= 0.10))
         r["runs_whole_body_beyond"] = int(sum(r["final"]["whole_body_beyond"]))
+        rest = np.asarray(r["final"]["nose_progress_at_rest"])
+        r["nose_gain_at_rest_m"] = rest - demo["nose_progress_at_rest"]
+        r["runs_gain_ge_10cm_at_rest"] = int(np.sum(r["nose_gain_at_rest_m"] >= 0.10))
+        r["runs_whole_body_beyond_at_rest"] = int(
+            sum(r["final"]["whole_body_beyond_at_rest"])
+        )
         c = r["learning_curve"]
         r["mean_cost_drop"] = float(1 - c[-1] / c[0])
 

@@ -142,3 +142,19 @@ def test_whole_body_beyond_needs_the_dog_on_its_feet():
     m = task.pose_metrics(np.stack([q0, rearing]))
     assert not m["fell"] and not m["whole_body_beyond"]
     assert not task.pose_metrics(np.stack([q0, q0]))["whole_body_beyond"]
+
+
+def test_hold_extends_the_jump_and_the_dog_comes_to_rest():
+    task = gj.make_gap_jump()  # the whole 1.0 s jump
+    th = jnp.asarray(task.theta_demo)
+    q = np.asarray(task.simulate(th).qpos)
+    held = np.asarray(task.simulate(th, hold=gj.REST_HOLD).qpos)
+    assert held.shape[0] == q.shape[0] + 250  # 0.5 s of 2 ms servo steps
+    np.testing.assert_array_equal(held[: len(q)], q)  # same jump, then the hold
+    assert np.abs(q[-1, :3] - q[-11, :3]).max() > 1e-3  # moving at 1.0 s
+    # holding the pose, the landed dog stops: last 20 ms move < 0.1 mm
+    assert np.abs(held[-1, :3] - held[-11, :3]).max() < 1e-4
+    m = task.metrics(task.theta_demo)
+    np.testing.assert_allclose(
+        m["nose_settle"], m["nose_progress_at_rest"] - m["nose_progress"], atol=1e-9
+    )
