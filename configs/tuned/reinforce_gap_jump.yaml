@@ -1,9 +1,9 @@
 # @package algo
 # reinforce on gap_jump: tuned values, applied through the root config's
 # defaults list (optional tuned: ${algo}_${task}); command-line overrides win.
-# python -m experiments.repro.tune_all <task> [task.dof=d]: grid of
-# configs/sweep/tune_viapoint*.yaml, preset lab2010, 1 run x 200 updates,
-# score: area under the log-cost curve (results/tuning/*.json).
-# 2 runs x 100 roll-outs of lr 1e-4..1e-7
-noise: 0.3
-lr: 1.0e-7
+# python -m experiments.gap_jump --tune (results/gap_jump/tuning.json): the
+# grid of configs/sweep/tune_viapoint.yaml (noise 0.003-1 x lr 1e-8-1e-1),
+# seed 1, 3 runs x 100 roll-outs (10 per update) per point, then the best 4
+# for 10 runs; lowest mean final cost: 395 (lr >= 1e-5 ends above the initial cost)
+noise: 0.03
+lr: 1.0e-6
