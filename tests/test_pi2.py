@@ -410,12 +410,12 @@ def test_reused_rollouts_are_re_expressed_against_the_new_theta(structured):
     # thesis 6.4.4: the kept roll-outs' costs are re-computed under the latest
     # parameters, i.e. eq. 6.23 with eps = (theta_old + eps_old) - theta_new;
     # checked against the plain NumPy update (eqs 6.22-6.27) on that eps
-    task = kinematic.viapoint_ndof(kinematic.PIJAX2026, dof=2)
-    E = 4
+    task = kinematic.reach_1dof()  # the shapes of the elite test above: no compile
+    K, E = 6, 3
     L = pi2.make_pi2(
-        pi2.PI2Config(n_rollouts=5, n_reuse=E, structured=structured), task
+        pi2.PI2Config(n_rollouts=K, n_reuse=E, structured=structured), task
     )
-    params = pi2.pi2_params(0.3)
+    params = pi2.pi2_params(0.2)
     key = jax.random.PRNGKey(11)
     state = L.init(key, task.initial_theta(key), params)
     state, samples = L.ask(state, params)
@@ -423,15 +423,15 @@ def test_reused_rollouts_are_re_expressed_against_the_new_theta(structured):
     state, _ = L.tell(state, params, first)
     prev = samples.held.expand(samples.pattern) if structured else samples.theta_t
     best = np.argsort(np.asarray(first.cost))[:E]
-    state, samples = L.ask(state, params)  # update 2: 5 new + the 4 kept
+    state, samples = L.ask(state, params)  # update 2: K new + the E kept
     batch = learner_lib.make_batch(task, samples)
     theta_t = np.asarray(
         samples.held.expand(samples.pattern) if structured else samples.theta_t
     )
-    np.testing.assert_allclose(theta_t[5:], np.asarray(prev)[best], rtol=0, atol=1e-14)
-    np.testing.assert_allclose(batch.cost[5:], np.asarray(first.cost)[best], rtol=1e-12)
+    np.testing.assert_allclose(theta_t[K:], np.asarray(prev)[best], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(batch.cost[K:], np.asarray(first.cost)[best], rtol=1e-12)
     theta = np.asarray(state.theta)
-    assert np.abs(theta_t[5:, 0] - theta).max() > 1e-3  # they explore elsewhere
+    assert np.abs(theta_t[K:, 0] - theta).max() > 1e-3  # they explore elsewhere
     _, info = L.tell(state, params, batch)
     basis = np.asarray(task.constant_basis if structured else batch.basis[0])
     ref = numpy_pi2.pi2_update(
