@@ -4,6 +4,8 @@ Usage::
 
     python -m experiments.gap_jump                  # PI2, PoWER, REINFORCE; 10 runs
     python -m experiments.gap_jump --algos pi2 --runs 2 --out /tmp/gj
+    python -m experiments.gap_jump --tune    # the grid rule on seed 1: tuning.json
+    python -m experiments.gap_jump --study   # PI2 over seeds 1, 2: study_100.json
 
 Each learner is built exactly as the runner builds it (Hydra config
 ``task=gap_jump algo=<name>``: ``configs/task/gap_jump.yaml`` and the
@@ -27,6 +29,7 @@ on this one). Writes into
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import pathlib
 import time
@@ -59,8 +62,9 @@ def rollout_axis(learner, updates: int, reuse: int) -> np.ndarray:
     return np.concatenate([[0], reuse + k * np.arange(1, updates + 1)])
 
 
-def learn(algo: str, runs: int, seed: int, overrides=()):
-    """Build ``algo`` on ``gap_jump`` as the runner does and run it."""
+def learn(algo: str, runs: int, seed: int, overrides=(), rollouts=None):
+    """Build ``algo`` on ``gap_jump`` as the runner does and run it for
+    ``rollouts`` roll-outs per run (default :data:`TOTAL_ROLLOUTS`)."""
     import envs
     from experiments.registry import get_algorithm
 
@@ -68,7 +72,8 @@ def learn(algo: str, runs: int, seed: int, overrides=()):
     task = envs.make_task("gap_jump", **cfg["task"])
     learner, params = get_algorithm(algo).build(cfg["algo"], task)
     reuse = int(cfg["algo"].get("reuse", 0))
-    updates = (TOTAL_ROLLOUTS - reuse) // learner.n_new_rollouts
+    total = TOTAL_ROLLOUTS if rollouts is None else rollouts
+    updates = (total - reuse) // learner.n_new_rollouts
     t0 = time.perf_counter()
     res = engine.run_batched(
         learner, task, params, seed=seed, runs=runs, updates=updates
@@ -76,6 +81,112 @@ def learn(algo: str, runs: int, seed: int, overrides=()):
     wall = time.perf_counter() - t0
     x = rollout_axis(learner, updates, reuse)
     return task, res, x, wall, cfg
+
+
+TUNE_SEED = 1  # the grid rule's seed: not the reported runs' (--seed 0)
+TUNE_RUNS = (3, 10)  # every grid point, then the finalists
+TUNE_FINALISTS = 4
+
+
+def _grid_finals(algo: str, points: list[dict], seed: int, runs: int) -> np.ndarray:
+    """Final noiseless costs ``[G, R]`` of ``algo`` at every grid point, one
+    vmapped call (every point sees the same keys), 100 roll-outs per run."""
+    import envs
+    from experiments.registry import get_algorithm
+
+    cfg = compose(algo, OVERRIDES.get(algo, []))
+    task = envs.make_task("gap_jump", **cfg["task"])
+    built = [get_algorithm(algo).build({**cfg["algo"], **p}, task) for p in points]
+    learner = built[0][0]
+    reuse = int(cfg["algo"].get("reuse", 0))
+    updates = (TOTAL_ROLLOUTS - reuse) // learner.n_new_rollouts
+    res = engine.run_batched(
+        learner,
+        task,
+        engine.stack_params([prm for _, prm in built]),
+        seed=seed,
+        runs=runs,
+        updates=updates,
+        grid=True,
+    )
+    return np.asarray(res.curve)[..., -1]
+
+
+def _ranked(points, finals) -> list[dict]:
+    rows = [
+        {
+            "point": p,
+            "final_mean": float(np.mean(f)) if np.all(np.isfinite(f)) else np.inf,
+            "finals": f,
+        }
+        for p, f in zip(points, finals, strict=True)
+    ]
+    return sorted(rows, key=lambda r: r["final_mean"])
+
+
+def tune(algo: str, seed: int = TUNE_SEED, runs=TUNE_RUNS) -> dict:
+    """The fixed grid rule, on a seed other than the reported runs': every
+    point of ``algo``'s tuning grid (``configs/sweep``,
+    :func:`experiments.repro.configs.grid`) for ``runs[0]`` runs of 100
+    roll-outs, then the :data:`TUNE_FINALISTS` best for ``runs[1]`` runs; the
+    chosen point has the lowest mean final noiseless cost in the second stage
+    (three runs alone pick 0.1 or 0.3 for PI2 depending on the seed).
+
+    Returns ``{"seed", "runs", "grid": rows, "finalists": rows, "chosen"}``,
+    rows ``{point, final_mean, finals}`` sorted best first (non-finite last).
+    """
+    from experiments.repro import configs
+
+    points = configs.grid(algo)
+    grid = _ranked(points, _grid_finals(algo, points, seed, runs[0]))
+    top = [r["point"] for r in grid[:TUNE_FINALISTS]]
+    finalists = _ranked(top, _grid_finals(algo, top, seed, runs[1]))
+    return {
+        "seed": seed,
+        "runs": list(runs),
+        "grid": grid,
+        "finalists": finalists,
+        "chosen": finalists[0]["point"],
+    }
+
+
+def seed_study(
+    noises, seeds, runs: int = 10, decays=(1.0,), rollouts=TOTAL_ROLLOUTS
+) -> list[dict]:
+    """PI2 (configured schedule) at each exploration std and annealing factor
+    (``sigma decay^n``) over ``runs`` runs per seed: the per-run nose gain over
+    the demonstration, whole body beyond, final cost; the distribution behind
+    the "+10 cm in 8 of 10 runs" point."""
+    out = []
+    for noise, decay, seed in itertools.product(noises, decays, seeds):
+        over = (f"algo.noise={noise}", f"algo.decay={decay}")
+        task, res, _, _, _ = learn("pi2", runs, seed, over, rollouts)
+        demo = task.metrics(task.theta_demo)
+        fin = summary_of([task.metrics(th) for th in res.theta])
+        gain = np.asarray(fin["nose_progress"]) - demo["nose_progress"]
+        rest = np.asarray(fin["nose_progress_at_rest"])
+        out.append(
+            {
+                "noise": noise,
+                "decay": decay,
+                "rollouts": rollouts,
+                "seed": seed,
+                "nose_gain_m": gain,
+                "nose_gain_at_rest_m": rest - demo["nose_progress_at_rest"],
+                "whole_body_beyond": fin["whole_body_beyond"],
+                "final_cost": res.curve[:, -1],
+                "initial_cost": res.curve[:, 0],
+            }
+        )
+        print(
+            f"study noise {noise:g} decay {decay:g} seed {seed}, {rollouts} "
+            "roll-outs: gain "
+            f"{gain.mean() * 100:.1f} cm, "
+            f"{int(np.sum(gain >= 0.10))}/{runs} at +10 cm, "
+            f"{sum(fin['whole_body_beyond'])}/{runs} beyond",
+            flush=True,
+        )
+    return out
 
 
 def jump_frames(task, qpos: np.ndarray, n_frames: int, size=(360, 200)):
@@ -155,9 +266,18 @@ def plot_fig6_4b(path, curves: dict[str, tuple], title: str = "") -> None:
 
 
 def summary_of(metrics_list: list[dict]) -> dict:
-    keys = ("nose_progress", "body_progress", "x_nose", "max_roll", "max_yaw")
+    keys = (
+        "nose_progress",
+        "body_progress",
+        "x_nose",
+        "max_roll",
+        "max_yaw",
+        "nose_progress_at_rest",
+        "nose_settle",
+    )
     out = {k: [m[k] for m in metrics_list] for k in keys}
-    out["whole_body_beyond"] = [bool(m["whole_body_beyond"]) for m in metrics_list]
+    for k in ("whole_body_beyond", "whole_body_beyond_at_rest"):
+        out[k] = [bool(m[k]) for m in metrics_list]
     out["fell"] = [bool(m["fell"]) for m in metrics_list]
     return out
 
@@ -179,9 +299,49 @@ def main(argv=None) -> None:
         default=[0.3],
         help="extra PI2 runs at these exploration stds, beside the configured one",
     )
+    p.add_argument(
+        "--tune",
+        action="store_true",
+        help="only the grid rule (seed 1) of every learner: tuning.json",
+    )
+    p.add_argument(
+        "--study",
+        action="store_true",
+        help="only PI2's per-run distribution over --study-seeds, --study-noise "
+        "and --study-decay: study_<rollouts>.json",
+    )
+    p.add_argument("--study-seeds", type=int, nargs="+", default=[1, 2])
+    p.add_argument(
+        "--study-noise", type=float, nargs="+", default=[0.05, 0.1, 0.2, 0.3]
+    )
+    p.add_argument("--study-decay", type=float, nargs="+", default=[1.0, 0.9])
+    p.add_argument("--study-rollouts", type=int, default=TOTAL_ROLLOUTS)
     a = p.parse_args(argv)
     if a.runs < 1:
         raise SystemExit("gap_jump: error: --runs must be >= 1")
+    if a.tune or a.study:
+        out = pathlib.Path(a.out)
+        out.mkdir(parents=True, exist_ok=True)
+        if a.tune:
+            tuned = {}
+            for algo in a.algos:
+                tuned[algo] = tune(algo)
+                for stage in ("grid", "finalists"):
+                    for r in tuned[algo][stage][:TUNE_FINALISTS]:
+                        print(
+                            f"tune {algo} {stage}: {r['point']} final mean "
+                            f"{r['final_mean']:.0f}",
+                            flush=True,
+                        )
+            io.write_json(out / "tuning.json", tuned)
+        if a.study:
+            rows = seed_study(
+                a.study_noise, a.study_seeds, a.runs, a.study_decay, a.study_rollouts
+            )
+            io.write_json(
+                out / f"study_{a.study_rollouts}.json", {"runs": a.runs, "rows": rows}
+            )
+        return
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -219,6 +379,12 @@ def main(argv=None) -> None:
         r["nose_gain_m"] = gain
         r["runs_gain_ge_10cm"] = int(np.sum(gain >= 0.10))
         r["runs_whole_body_beyond"] = int(sum(r["final"]["whole_body_beyond"]))
+        rest = np.asarray(r["final"]["nose_progress_at_rest"])
+        r["nose_gain_at_rest_m"] = rest - demo["nose_progress_at_rest"]
+        r["runs_gain_ge_10cm_at_rest"] = int(np.sum(r["nose_gain_at_rest_m"] >= 0.10))
+        r["runs_whole_body_beyond_at_rest"] = int(
+            sum(r["final"]["whole_body_beyond_at_rest"])
+        )
         c = r["learning_curve"]
         r["mean_cost_drop"] = float(1 - c[-1] / c[0])
 
