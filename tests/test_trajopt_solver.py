@@ -461,6 +461,45 @@ def test_newton_weight_zero_is_the_gauss_newton_pass_and_one_the_full_one():
         assert not np.allclose(bwd(*args, full).K, b.K, atol=1e-6)
 
 
+def test_vmapped_backward_pass_runs_batch_last_and_equals_each_problem():
+    """Under vmap the iLQR / DDP pass runs with the batch axis last (one pass
+    for the batch); it must give each problem's own pass, per-problem mu and
+    Gauss-Newton weight included, and flag a non-positive-definite problem."""
+    task = unicycle(horizon=20)
+    p, params = task.problem, task.params
+    rng = np.random.default_rng(3)
+    U = jnp.asarray(rng.normal(0.0, 0.5, (3, 20, 2)))
+    x0 = jnp.asarray(rng.uniform(-1, 1, (3, 3)))
+    inf = jnp.full(2, jnp.inf)
+    for expansion, mus in (
+        (Expansion(1, 0), [0.0, 0.1, 1.0]),
+        (Expansion(2, 0), [1e-3, 3.0, 30.0]),
+    ):
+        newton = jnp.asarray([1.0, 0.0, 1.0])
+
+        def one(x0, U, mu, w, expansion=expansion):
+            lin = linearize(p, rollout(p, x0, U, params), U, params, expansion)
+            return backward_pass(lin, U, mu, 0.0, -inf, inf, U, expansion, newton=w)
+
+        batched = jax.jit(jax.vmap(one))(x0, U, jnp.asarray(mus), newton)
+        for i in range(3):
+            ref = jax.jit(one)(x0[i], U[i], mus[i], newton[i])
+            assert bool(batched.ok[i]) == bool(ref.ok)
+            if not bool(ref.ok):
+                continue
+            for name in ("k", "K", "dV", "Vx", "Vxx", "Qu"):
+                np.testing.assert_allclose(
+                    getattr(batched, name)[i], getattr(ref, name), rtol=1e-11,
+                    atol=1e-12, err_msg=name,
+                )  # fmt: skip
+        # DDP at mu = 1e-3 from random controls has an indefinite Q_uu + mu I
+        # (a failure the batch must report for that problem alone)
+        expected = (
+            [True, True, True] if expansion.dynamics_order == 1 else [False, True, True]
+        )
+        assert np.asarray(batched.ok).tolist() == expected
+
+
 def test_model_based_algorithms_default_to_float64():
     from omegaconf import OmegaConf
 

@@ -39,7 +39,7 @@ import jax.numpy as jnp
 
 from pijax.trajopt.boxqp import box_qp
 from pijax.trajopt.derivatives import Expansion, Linearization
-from pijax.trajopt.linalg import chol_solve, mm, mv, quad
+from pijax.trajopt.linalg import UNROLL_MAX, chol_solve, eye, mm, mv, quad, tr
 
 
 class BackwardResult(NamedTuple):
@@ -79,17 +79,18 @@ def q_terms(lin_t: Linearization, Vx, Vxx, expansion: Expansion, newton=1.0):
     and M, N, G): 1 for the full expansion, 0 for its Gauss-Newton model.
     """
     A, B = lin_t.fx, lin_t.fu
-    Qx = lin_t.lx + mv(A.T, Vx)
-    Qu = lin_t.lu + mv(B.T, Vx)
+    Qx = lin_t.lx + mv(tr(A), Vx)
+    Qu = lin_t.lu + mv(tr(B), Vx)
     VA, VB = mm(Vxx, A), mm(Vxx, B)
-    Qxx = lin_t.lxx + mm(A.T, VA)
-    Qux = lin_t.lux + mm(B.T, VA)
-    Quu = lin_t.luu + mm(B.T, VB)
+    Qxx = lin_t.lxx + mm(tr(A), VA)
+    Qux = lin_t.lux + mm(tr(B), VA)
+    Quu = lin_t.luu + mm(tr(B), VB)
     if expansion.dynamics_order >= 2:
         # F, L, Z of eqs 2.44-2.46: sum_j V_x,j times the Hessian of step j.
-        w = (newton * Vx)[:, None, None]
+        w = newton * Vx
+        w = w.reshape(w.shape[:1] + (1, 1) + w.shape[1:])
         Qxx = Qxx + jnp.sum(w * lin_t.fxx, axis=0)
-        Qux = Qux + jnp.sum(w * lin_t.fxu, axis=0).T
+        Qux = Qux + tr(jnp.sum(w * lin_t.fxu, axis=0))
         Quu = Quu + jnp.sum(w * lin_t.fuu, axis=0)
     if expansion.noise_order >= 1 and lin_t.c is not None:
         c, cx, cu = lin_t.c, lin_t.cx, lin_t.cu
@@ -146,7 +147,63 @@ def backward_pass(
         newton: weight ``[]`` of the second-order terms (1: the expansion's
             own; 0: its Gauss-Newton model in the same trace, so that a batch
             can mix both without running two passes).
+
+    Under ``jax.vmap`` the pass without box-QP, eigenvalue fix and noise terms
+    (iLQR, DDP) runs with the batch axis moved last (:func:`_batch_last`).
     """
+    mu = jnp.asarray(mu, lin.hx.dtype)
+    newton = jnp.asarray(newton, lin.hx.dtype)
+    noise = expansion.noise_order >= 1 and lin.c is not None
+    m = lin.fu.shape[-1]
+
+    def run(lin, U, k_warm, mu, newton):
+        return _pass(
+            lin, U, k_warm, mu, newton, lam, lower, upper, expansion, eig_fix,
+            use_boxqp, boxqp_iterations, unroll,
+        )  # fmt: skip
+
+    if eig_fix or use_boxqp or noise or m > UNROLL_MAX:
+        return run(lin, U, k_warm, mu, newton)
+    return _batch_last(run)(lin, U, k_warm, mu, newton)
+
+
+def _batch_last(run):
+    """``run`` whose ``vmap`` moves the batch axis of every argument last and
+    runs ``run`` once on those arrays (then moves it back to the front).
+
+    With the batch axis leading, the ``[n, n]`` products of each time step
+    become strided reductions over the batch; with it last (contiguous) they
+    are element-wise loops over it (mv, mm, tr, eye and the unrolled Cholesky
+    of :mod:`~pijax.trajopt.linalg` take trailing batch axes).
+    """
+    fn = jax.custom_batching.custom_vmap(run)
+
+    @fn.def_vmap
+    def rule(axis_size, in_batched, *args):
+        def last(a, batched):
+            a = a if batched else jnp.broadcast_to(a, (axis_size,) + a.shape)
+            return jnp.moveaxis(a, 0, -1)
+
+        lin, U, k_warm = (
+            jax.tree.map(last, a, b)
+            for a, b in zip(args[:3], in_batched[:3], strict=True)
+        )
+        mu, newton = args[3:]  # [] or [B]: both broadcast against [..., B]
+        out = run(lin, U, k_warm, mu, newton)
+        out = jax.tree.map(lambda a: jnp.moveaxis(a, -1, 0), out)
+        return out, jax.tree.map(lambda _: True, out)
+
+    return fn
+
+
+def _pass(
+    lin, U, k_warm, mu, newton, lam, lower, upper, expansion, eig_fix, use_boxqp,
+    boxqp_iterations, unroll,
+) -> BackwardResult:  # fmt: skip
+    """The scan of :func:`backward_pass`; arrays may carry trailing batch axes
+    (``lin.hx: [n, *batch]``) on the path without box-QP, eigenvalue fix and
+    noise terms."""
+    batch = lin.hx.shape[1:]
     per_step = lin._replace(hx=None, hxx=None)
 
     def body(carry, inp):
@@ -154,7 +211,7 @@ def backward_pass(
         lin_t, u, kw = inp
         Qx, Qu, Qxx, Qux, Quu = q_terms(lin_t, Vx, Vxx, expansion, newton)
         m = Qu.shape[0]
-        H = Quu + mu * jnp.eye(m, dtype=Quu.dtype)  # crocoddyl's control reg.
+        H = Quu + mu * eye(m, Quu)  # crocoddyl's control reg.
         if eig_fix:
             H = eigen_fix(H, lam)
         if use_boxqp:  # (the Cholesky alone reads the lower triangle only)
@@ -172,7 +229,7 @@ def backward_pass(
             k, K = -kK[:, 0], -kK[:, 1:]
         # Value update with the same H as the gains (thesis eq. 8.7 for the
         # minimiser of the regularised model; exact also for the box-QP's k).
-        KtQux = mm(K.T, Qux)
+        KtQux = mm(tr(K), Qux)
         if use_boxqp:
             Hk = mv(H, k)
             Vx_new = Qx + mv(K.T, Hk + Qu) + mv(Qux.T, k)
@@ -181,15 +238,20 @@ def backward_pass(
         else:
             # H k = -Q_u and H K = -Q_ux (eq. 2.91) substituted: the same
             # update with three products fewer.
-            Vx_new = Qx + mv(Qux.T, k)
+            Vx_new = Qx + mv(tr(Qux), k)
             Vxx_new = Qxx + KtQux
-            kHk = -jnp.sum(k * Qu)
-        Vxx_new = 0.5 * (Vxx_new + Vxx_new.T)
-        dV_new = dV + jnp.stack([jnp.sum(k * Qu), 0.5 * kHk])
+            kHk = -jnp.sum(k * Qu, axis=0)
+        Vxx_new = 0.5 * (Vxx_new + tr(Vxx_new))
+        dV_new = dV + jnp.stack([jnp.sum(k * Qu, axis=0), 0.5 * kHk])
         out = (k, K, Vx, Vxx, free, Qu)
         return (Vx_new, Vxx_new, dV_new, ok & ok_t), out
 
-    init = (lin.hx, lin.hxx, jnp.zeros(2, lin.hx.dtype), jnp.array(True))
+    init = (
+        lin.hx,
+        lin.hxx,
+        jnp.zeros((2,) + batch, lin.hx.dtype),
+        jnp.ones(batch, bool),
+    )
     (Vx0, Vxx0, dV, ok), (k, K, Vx, Vxx, free, Qu) = jax.lax.scan(
         body, init, (per_step, U, k_warm), reverse=True, unroll=unroll
     )
@@ -197,9 +259,12 @@ def backward_pass(
         free = jnp.ones_like(Qu, dtype=bool)
     Vx = jnp.concatenate([Vx0[None], Vx], axis=0)
     Vxx = jnp.concatenate([Vxx0[None], Vxx], axis=0)
+
     # A non-finite gain reaches V_0 through the value recursion (0 * inf and
     # NaN products stay NaN), so V_0 and dV stand for the whole pass (checking
     # every k and K was measured at 20 % of a batched backward pass).
-    finite = jnp.all(jnp.isfinite(Vx0)) & jnp.all(jnp.isfinite(Vxx0))
-    ok = ok & finite & jnp.all(jnp.isfinite(dV))
+    def finite(a, lead):
+        return jnp.all(jnp.isfinite(a), axis=tuple(range(lead)))
+
+    ok = ok & finite(Vx0, 1) & finite(Vxx0, 2) & finite(dV, 1)
     return BackwardResult(k, K, dV, Vx, Vxx, free, ok, Qu)

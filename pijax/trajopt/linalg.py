@@ -18,9 +18,13 @@ import jax.numpy as jnp
 UNROLL_MAX = 8
 
 
+# mv, mm, tr and eye also take trailing batch axes (``A: [a, b, *batch]``):
+# the backward pass runs on them with the batch axis last (backward.py).
+
+
 def mv(A, x):
     """``A @ x`` for ``A: [a, b]``, ``x: [b]`` -> ``[a]``."""
-    return jnp.sum(A * x[None, :], axis=-1)
+    return jnp.sum(A * x[None, :], axis=1)
 
 
 def mm(A, B):
@@ -28,9 +32,19 @@ def mm(A, B):
     return jnp.sum(A[:, :, None] * B[None, :, :], axis=1)
 
 
+def tr(A):
+    """``A^T`` of the two leading (matrix) axes."""
+    return jnp.swapaxes(A, 0, 1)
+
+
+def eye(m, like):
+    """``I_m`` shaped to broadcast against the matrix ``like: [m, m, *batch]``."""
+    return jnp.eye(m, dtype=like.dtype).reshape((m, m) + (1,) * (like.ndim - 2))
+
+
 def quad(A, S, B):
     """``A^T S B`` for ``A: [n, a]``, ``S: [n, n]``, ``B: [n, b]`` -> ``[a, b]``."""
-    return mm(A.T, mm(S, B))
+    return mm(tr(A), mm(S, B))
 
 
 def chol_solve(H, R):
@@ -44,7 +58,7 @@ def chol_solve(H, R):
         ``(X: [m, r], ok: [])``; ``ok`` is False (and ``X`` NaN) when ``H`` is
         not positive definite.
     """
-    m = H.shape[-1]
+    m = H.shape[0]
     if m > UNROLL_MAX:
         L = jnp.linalg.cholesky(H)
         X = jax.scipy.linalg.cho_solve((L, True), R)

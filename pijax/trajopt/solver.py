@@ -690,8 +690,9 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int = 8):
     smaller batch (the next power of 2, padded with copies; one compilation
     per size: a batch's cost per iteration grows about linearly with its size
     plus a fixed part, so powers of 2 waste at most half a batch, measured
-    16 % faster than powers of 4 on the unicycle benchmark). The results equal ``vmap(solve)``'s up to rounding (XLA's code
-    differs with the batch size), so an iteration count can differ by one
+    16 % faster than powers of 4 on the unicycle benchmark). The results
+    equal ``vmap(solve)``'s up to rounding (XLA's code differs with the batch
+    size), so an iteration count can differ by one
     where a certificate number sits at its tolerance.
 
     Returns:
