@@ -155,9 +155,9 @@ def _profile(task, variant, x0s, sp):
         return s, linearize(p, s.X, s.U, params, e)
 
     states, lins = jax.jit(jax.vmap(start))(x0s)
-    bwds = jax.vmap(lambda s, lin: backward_pass(lin, s.U, 0.0, 0.0, -inf, inf, s.U, e))(
-        states, lins
-    )
+    bwds = jax.vmap(
+        lambda s, lin: backward_pass(lin, s.U, 0.0, 0.0, -inf, inf, s.U, e)
+    )(states, lins)
 
     def trial(k, s, K):
         Xn, Un = _forward(p, s.X, s.U, k, K, 1.0, params, -inf, inf, False)
