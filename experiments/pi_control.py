@@ -32,6 +32,7 @@ def settings(cfg: dict):
         risk_sensitive=bool(cfg.get("risk_sensitive", False)),
         plan_weights=str(cfg.get("plan_weights", "path")),
         knot_spacing=int(cfg.get("knot_spacing", 0)),
+        covariance=str(cfg.get("covariance", "fixed")),
     )
     gamma = cfg.get("gamma")
     gamma = float("inf") if gamma is None else float(gamma)
@@ -41,6 +42,8 @@ def settings(cfg: dict):
         float(cfg.get("h", 0.0)),
         float(cfg.get("ess", 0.0)),
         float(cfg.get("decay", 1.0)),
+        float(cfg.get("cov_rate", 0.0)),
+        float(cfg.get("path_rate", 0.0)),
     )
     iterations = int(cfg.get("iterations", 100))
     if iterations < 1:

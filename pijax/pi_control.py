@@ -84,6 +84,7 @@ from pijax.weighting import effective_sample_size, exp_weights, range_weights
 
 MODES = ("iterative", "passive")
 PLAN_WEIGHTS = ("path", "cost_to_go")
+COVARIANCES = ("fixed", "adapted")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,6 +108,11 @@ class PIControlConfig:
             steps (unit variance per step), smooth exploration for the
             automatic temperatures (``h`` or ``ess`` > 0), whose fixed point
             for quadratic costs does not depend on the noise covariance.
+        covariance: ``"fixed"`` (the knots' draws are independent) or
+            ``"adapted"`` (their covariance follows the weighted samples, a
+            rank-mu and rank-one update as in CMA-ES, Hansen 2016 eqs 47 and
+            24, with the path weights P as recombination weights, as in PI2-CMA,
+            Stulp & Sigaud 2012); needs an automatic temperature.
     """
 
     n_samples: int = 256
@@ -115,6 +121,7 @@ class PIControlConfig:
     risk_sensitive: bool = False
     plan_weights: str = "path"
     knot_spacing: int = 0
+    covariance: str = "fixed"
 
     def __post_init__(self):
         if self.n_samples < 2:
@@ -124,6 +131,11 @@ class PIControlConfig:
         if self.knot_spacing < 0 or self.knot_spacing == 1:
             raise ValueError(
                 f"knot_spacing must be 0 (white) or >= 2, got {self.knot_spacing}"
+            )
+        if self.covariance not in COVARIANCES:
+            raise ValueError(
+                f"unknown covariance {self.covariance!r}; "
+                f"valid: {', '.join(COVARIANCES)}"
             )
         if self.plan_weights not in PLAN_WEIGHTS:
             raise ValueError(
@@ -145,6 +157,10 @@ class PIControlParams(NamedTuple):
         decay: annealing, ``lambda_i = lambda decay^(2 i)`` at iteration ``i``
             (noise standard deviation times ``decay`` per iteration; 1: off).
             LQ plans do not depend on ``lambda``, so annealing keeps them exact.
+        cov_rate: ``covariance="adapted"``: learning rate ``c_mu`` of the
+            rank-mu update (CMA-ES eq. 47) in ``[0, 1)``.
+        path_rate: ``covariance="adapted"``: learning rate ``c_1`` of the
+            rank-one update from the evolution path (eq. 47), ``c_1 + c_mu < 1``.
     """
 
     lam: jax.Array
@@ -152,10 +168,12 @@ class PIControlParams(NamedTuple):
     h: jax.Array = jnp.asarray(0.0)
     ess: jax.Array = jnp.asarray(0.0)
     decay: jax.Array = jnp.asarray(1.0)
+    cov_rate: jax.Array = jnp.asarray(0.0)
+    path_rate: jax.Array = jnp.asarray(0.0)
 
 
 def pi_control_params(
-    lam, gamma=float("inf"), h=0.0, ess=0.0, decay=1.0
+    lam, gamma=float("inf"), h=0.0, ess=0.0, decay=1.0, cov_rate=0.0, path_rate=0.0
 ) -> PIControlParams:
     """Validated :class:`PIControlParams` (NumPy checks: nothing is compiled)."""
     if not (np.isfinite(lam) and lam > 0):
@@ -168,18 +186,30 @@ def pi_control_params(
         raise ValueError(f"ess must be in [0, 1) (0: off), got {ess}")
     if not (np.isfinite(decay) and 0 < decay <= 1):
         raise ValueError(f"decay must be in (0, 1], got {decay}")
-    values = (lam, gamma, h, ess, decay)
+    if not (np.isfinite(cov_rate) and np.isfinite(path_rate)) or not (
+        cov_rate >= 0 and path_rate >= 0 and cov_rate + path_rate < 1
+    ):
+        raise ValueError(
+            "cov_rate and path_rate must be >= 0 with cov_rate + path_rate < 1, "
+            f"got {cov_rate}, {path_rate}"
+        )
+    values = (lam, gamma, h, ess, decay, cov_rate, path_rate)
     return PIControlParams(*(jnp.asarray(v, float) for v in values))
 
 
 class PIControlState(NamedTuple):
     """``U: [T, m]`` plan (controls), ``V: [T, m]`` sampling nominal (the drift
-    of the sampled diffusion; ``U = R^-1 A V``), ``key``, ``iteration``."""
+    of the sampled diffusion; ``U = R^-1 A V``), ``key``, ``iteration``;
+    ``covariance="adapted"``: ``C: [J m, J m]`` covariance of the knots' draws
+    (``J`` knots) and ``path: [J m]`` its evolution path (else ``[0, 0]``,
+    ``[0]``)."""
 
     U: jax.Array
     V: jax.Array
     key: jax.Array
     iteration: jax.Array
+    C: jax.Array
+    path: jax.Array
 
 
 class PIControlInfo(NamedTuple):
@@ -423,6 +453,41 @@ def check_risk_condition(ca: ControlAffine, x0, params: PIControlParams):
         )
 
 
+def adapt_covariance(C, path, P, y, params):
+    """One CMA-style update of the draws' covariance from the weighted samples.
+
+    With recombination weights ``P`` (the path weights, ``sum P = 1``) and the
+    draws ``y_k ~ N(0, C)`` (in units of the current noise scale) the mean moved
+    by ``sum_k P_k y_k`` and (Hansen 2016, "The CMA Evolution Strategy: A
+    Tutorial", eqs 24 and 47, without step-size control: the scale is
+    ``lambda``'s)
+
+        p <- (1 - c_c) p + sqrt(c_c (2 - c_c) mu_eff) sum_k P_k y_k
+        C <- (1 - c_1 - c_mu) C + c_1 p p^T + c_mu sum_k P_k y_k y_k^T
+
+    with ``mu_eff = 1 / sum P^2`` and ``c_c = (4 + mu_eff / n) / (n + 4 + 2
+    mu_eff / n)`` (eq. 56). Samples across a narrow valley are weighted out, so
+    the covariance shrinks there and stays (or grows, along the mean's path)
+    along it.
+
+    Args:
+        C: ``[n, n]`` covariance; path: ``[n]``; P: ``[K]`` weights; y: ``[K, n]``
+            draws (zero for invalid samples); params: ``cov_rate`` (``c_mu``),
+            ``path_rate`` (``c_1``).
+
+    Returns:
+        ``(C, path)`` updated.
+    """
+    n = C.shape[0]
+    mu_eff = 1.0 / jnp.sum(P**2)
+    c_c = (4 + mu_eff / n) / (n + 4 + 2 * mu_eff / n)
+    path = (1 - c_c) * path + jnp.sqrt(c_c * (2 - c_c) * mu_eff) * (P @ y)
+    rank_mu = jnp.einsum("k,ki,kj->ij", P, y, y)
+    c1, cmu = params.path_rate, params.cov_rate
+    C = (1 - c1 - cmu) * C + c1 * jnp.outer(path, path) + cmu * rank_mu
+    return 0.5 * (C + C.T), path
+
+
 def interpolation_matrix(T: int, spacing: int) -> np.ndarray:
     """``[T, J]`` linear interpolation between knots every ``spacing`` steps,
     rows scaled so that unit-variance knots give unit variance at every step."""
@@ -529,6 +594,7 @@ def make_pi_control(
         return exact, full, phi, u_loc, v_loc, jnp.sum(bad)
 
     knots = interpolation_matrix(T, config.knot_spacing)
+    adapted = config.covariance == "adapted"
 
     def deterministic_cost(x_init, U):
         X = rollout(problem, x_init, U, params_problem)
@@ -545,7 +611,10 @@ def make_pi_control(
         if risk and params is not None:
             sig = control_covariance(ca.G0, R_inv, ca.C0, params.gamma)
             V0 = U0 @ (sig @ ca.R).T
-        return PIControlState(U0, V0, key, jnp.zeros((), jnp.int32))
+        n = knots.shape[1] * m if adapted else 0
+        C0 = jnp.eye(n, dtype=U0.dtype)
+        zero = jnp.zeros((), jnp.int32)
+        return PIControlState(U0, V0, key, zero, C0, jnp.zeros(n, U0.dtype))
 
     def to_go(run, phi):
         """``[K, T]`` cost from each step on (``plan_weights="cost_to_go"``) or
@@ -557,11 +626,17 @@ def make_pi_control(
     def update(state: PIControlState, x_init, params: PIControlParams, V_sample=None):
         """One iteration; ``V_sample`` (passive mode) is the sampling nominal."""
         key, sub = jax.random.split(state.key)
-        if config.knot_spacing:
-            z = jax.random.normal(sub, (config.n_samples, knots.shape[1], m))
-            z = jnp.einsum("tj,kjm->ktm", jnp.asarray(knots, x_init.dtype), z)
+        K, J = config.n_samples, knots.shape[1]
+        if adapted:  # y_k ~ N(0, C) over the knots (J m), C = L_C L_C^T
+            w = jax.random.normal(sub, (K, J * m), x_init.dtype)
+            y = w @ jnp.linalg.cholesky(state.C).T
+            z = y.reshape(K, J, m)
+        elif config.knot_spacing:
+            z = jax.random.normal(sub, (K, J, m))
         else:
-            z = jax.random.normal(sub, (config.n_samples, T, m), x_init.dtype)
+            z = jax.random.normal(sub, (K, T, m), x_init.dtype)
+        if config.knot_spacing:
+            z = jnp.einsum("tj,kjm->ktm", jnp.asarray(knots, x_init.dtype), z)
         nominal = state.V if V_sample is None else V_sample
         lam = params.lam * params.decay ** (2 * state.iteration.astype(z.dtype))
         exact, full, phi, u_loc, v_loc, bad = jax.vmap(
@@ -580,6 +655,11 @@ def make_pi_control(
         if problem.bounded:
             V_new = jnp.clip(V_new, lower, upper)
         n_valid = jnp.maximum(valid.sum(), 1)
+        C, path = state.C, state.path
+        if adapted:
+            C, path = adapt_covariance(
+                C, path, P[:, 0], jnp.where(valid[:, None], y, 0), params
+            )
         info = PIControlInfo(
             cost=deterministic_cost(x_init, U_new),
             path_cost=jnp.sum(jnp.where(valid, S_exact[:, 0], 0.0)) / n_valid,
@@ -588,7 +668,8 @@ def make_pi_control(
             temperature=temp[0],
             risk_violations=jnp.sum(bad).astype(jnp.int32),
         )
-        return PIControlState(U_new, V_new, key, state.iteration + 1), info
+        new = PIControlState(U_new, V_new, key, state.iteration + 1, C, path)
+        return new, info
 
     def solve(key, x_init, U0, params: PIControlParams, iterations: int):
         """``iterations`` updates from ``U0`` via ``lax.scan``; returns
@@ -644,6 +725,15 @@ def make_pi_control(
             raise ValueError(
                 "knot_spacing > 0 needs an automatic temperature (h or ess > 0): "
                 "the path-integral weights (eq. 4.27) assume white noise"
+            )
+        if adapted and not auto:
+            raise ValueError(
+                "covariance=adapted needs an automatic temperature (h or ess > 0): "
+                "the path-integral weights (eq. 4.27) tie the noise to lambda R^-1"
+            )
+        if adapted and not float(params.cov_rate) + float(params.path_rate) > 0:
+            raise ValueError(
+                "covariance=adapted needs cov_rate + path_rate > 0 (0: use fixed)"
             )
         if risk:
             if auto:
