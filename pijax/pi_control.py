@@ -84,7 +84,11 @@ from pijax.weighting import effective_sample_size, exp_weights, range_weights
 
 MODES = ("iterative", "passive")
 PLAN_WEIGHTS = ("path", "cost_to_go")
-COVARIANCES = ("fixed", "adapted")
+COVARIANCES = ("fixed", "adapted", "shape")
+# Largest condition number kept in an adapted covariance: float32's eigh
+# resolves eigenvalues down to ~1e-7 of the largest, so smaller ones are noise
+# (and a Cholesky of them fails).
+MAX_CONDITION = 1e6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,7 +116,9 @@ class PIControlConfig:
             ``"adapted"`` (their covariance follows the weighted samples, a
             rank-mu and rank-one update as in CMA-ES, Hansen 2016 eqs 47 and
             24, with the path weights P as recombination weights, as in PI2-CMA,
-            Stulp & Sigaud 2012); needs an automatic temperature.
+            Stulp & Sigaud 2012); ``"shape"``: the same with the trace kept
+            at ``J m``, so that the scale is ``lambda``'s annealing alone.
+            Both need an automatic temperature.
     """
 
     n_samples: int = 256
@@ -453,7 +459,15 @@ def check_risk_condition(ca: ControlAffine, x0, params: PIControlParams):
         )
 
 
-def adapt_covariance(C, path, P, y, params):
+def covariance_factor(C):
+    """``B: [n, n]`` with ``B B^T = C`` (eigendecomposition, eigenvalues floored
+    at ``max / MAX_CONDITION``, robust where a Cholesky fails in float32)."""
+    e, Q = jnp.linalg.eigh(C)
+    e = jnp.maximum(e, jnp.max(e) / MAX_CONDITION)
+    return Q * jnp.sqrt(e)
+
+
+def adapt_covariance(C, path, P, y, params, keep_trace: bool = False):
     """One CMA-style update of the draws' covariance from the weighted samples.
 
     With recombination weights ``P`` (the path weights, ``sum P = 1``) and the
@@ -473,10 +487,11 @@ def adapt_covariance(C, path, P, y, params):
     Args:
         C: ``[n, n]`` covariance; path: ``[n]``; P: ``[K]`` weights; y: ``[K, n]``
             draws (zero for invalid samples); params: ``cov_rate`` (``c_mu``),
-            ``path_rate`` (``c_1``).
+            ``path_rate`` (``c_1``); keep_trace: rescale ``C`` to trace ``n``.
 
     Returns:
-        ``(C, path)`` updated.
+        ``(C, path)`` updated; ``C``'s condition number at most
+        ``MAX_CONDITION``.
     """
     n = C.shape[0]
     mu_eff = 1.0 / jnp.sum(P**2)
@@ -485,7 +500,11 @@ def adapt_covariance(C, path, P, y, params):
     rank_mu = jnp.einsum("k,ki,kj->ij", P, y, y)
     c1, cmu = params.path_rate, params.cov_rate
     C = (1 - c1 - cmu) * C + c1 * jnp.outer(path, path) + cmu * rank_mu
-    return 0.5 * (C + C.T), path
+    B = covariance_factor(0.5 * (C + C.T))
+    C = B @ B.T
+    if keep_trace:
+        C = C * (n / jnp.trace(C))
+    return C, path
 
 
 def interpolation_matrix(T: int, spacing: int) -> np.ndarray:
@@ -594,7 +613,8 @@ def make_pi_control(
         return exact, full, phi, u_loc, v_loc, jnp.sum(bad)
 
     knots = interpolation_matrix(T, config.knot_spacing)
-    adapted = config.covariance == "adapted"
+    adapted = config.covariance != "fixed"
+    keep_trace = config.covariance == "shape"
 
     def deterministic_cost(x_init, U):
         X = rollout(problem, x_init, U, params_problem)
@@ -629,7 +649,7 @@ def make_pi_control(
         K, J = config.n_samples, knots.shape[1]
         if adapted:  # y_k ~ N(0, C) over the knots (J m), C = L_C L_C^T
             w = jax.random.normal(sub, (K, J * m), x_init.dtype)
-            y = w @ jnp.linalg.cholesky(state.C).T
+            y = w @ covariance_factor(state.C).T
             z = y.reshape(K, J, m)
         elif config.knot_spacing:
             z = jax.random.normal(sub, (K, J, m))
@@ -658,8 +678,15 @@ def make_pi_control(
         C, path = state.C, state.path
         if adapted:
             C, path = adapt_covariance(
-                C, path, P[:, 0], jnp.where(valid[:, None], y, 0), params
+                C, path, P[:, 0], jnp.where(valid[:, None], y, 0), params, keep_trace
             )
+        # no valid sample: nothing to learn from, keep the plan and covariance
+        any_valid = jnp.any(valid)
+        U_new, V_new, C, path = jax.tree.map(
+            lambda new, old: jnp.where(any_valid, new, old),
+            (U_new, V_new, C, path),
+            (state.U, state.V, state.C, state.path),
+        )
         info = PIControlInfo(
             cost=deterministic_cost(x_init, U_new),
             path_cost=jnp.sum(jnp.where(valid, S_exact[:, 0], 0.0)) / n_valid,
