@@ -755,12 +755,13 @@ def make_pi_control(
             )
         if adapted and not auto:
             raise ValueError(
-                "covariance=adapted needs an automatic temperature (h or ess > 0): "
-                "the path-integral weights (eq. 4.27) tie the noise to lambda R^-1"
+                f"covariance={config.covariance} needs an automatic temperature "
+                "(h or ess > 0): the path-integral weights (eq. 4.27) tie the noise "
+                "to lambda R^-1"
             )
         if adapted and not float(params.cov_rate) + float(params.path_rate) > 0:
             raise ValueError(
-                "covariance=adapted needs cov_rate + path_rate > 0 (0: use fixed)"
+                f"covariance={config.covariance} needs cov_rate + path_rate > 0"
             )
         if risk:
             if auto:

@@ -199,6 +199,21 @@ def test_rank_mu_update_is_the_tilted_gaussians_covariance():
     ref += c_mu * (tilted + np.outer(shift, shift))
     np.testing.assert_allclose(np.asarray(C_new), ref, atol=0.01 * np.abs(C).max())
     assert np.all(np.linalg.eigvalsh(np.asarray(C_new)) > 0)
+    C_shape, _ = pc.adapt_covariance(
+        jnp.asarray(C), jnp.asarray(path0), P, jnp.asarray(y), params, True
+    )  # covariance="shape": the same direction, trace n
+    np.testing.assert_allclose(np.trace(np.asarray(C_shape)), n, rtol=1e-9)
+    np.testing.assert_allclose(
+        np.asarray(C_shape), np.asarray(C_new) * n / np.trace(np.asarray(C_new))
+    )
+
+
+def test_covariance_factor_floors_the_condition_number():
+    Q = np.linalg.qr(np.random.default_rng(1).normal(size=(4, 4)))[0]
+    C = Q @ np.diag([1.0, 1e-3, 1e-9, 0.0]) @ Q.T  # singular
+    B = np.asarray(pc.covariance_factor(jnp.asarray(C)))
+    e = np.linalg.eigvalsh(B @ B.T)
+    np.testing.assert_allclose(e, [1e-6, 1e-6, 1e-3, 1.0], rtol=1e-6, atol=1e-12)
 
 
 def test_ess_temperature_bisection_hits_the_target():
