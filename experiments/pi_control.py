@@ -43,7 +43,6 @@ def settings(cfg: dict):
         float(cfg.get("ess", 0.0)),
         float(cfg.get("decay", 1.0)),
         float(cfg.get("cov_rate", 0.0)),
-        float(cfg.get("path_rate", 0.0)),
     )
     iterations = int(cfg.get("iterations", 100))
     if iterations < 1:

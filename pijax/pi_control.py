@@ -84,7 +84,7 @@ from pijax.weighting import effective_sample_size, exp_weights, range_weights
 
 MODES = ("iterative", "passive")
 PLAN_WEIGHTS = ("path", "cost_to_go")
-COVARIANCES = ("fixed", "adapted", "shape")
+COVARIANCES = ("fixed", "adapted")
 # Largest condition number kept in an adapted covariance: float32's eigh
 # resolves eigenvalues down to ~1e-7 of the largest, so smaller ones are noise
 # (and a Cholesky of them fails).
@@ -113,12 +113,11 @@ class PIControlConfig:
             automatic temperatures (``h`` or ``ess`` > 0), whose fixed point
             for quadratic costs does not depend on the noise covariance.
         covariance: ``"fixed"`` (the knots' draws are independent) or
-            ``"adapted"`` (their covariance follows the weighted samples, a
-            rank-mu and rank-one update as in CMA-ES, Hansen 2016 eqs 47 and
-            24, with the path weights P as recombination weights, as in PI2-CMA,
-            Stulp & Sigaud 2012); ``"shape"``: the same with the trace kept
-            at ``J m``, so that the scale is ``lambda``'s annealing alone.
-            Both need an automatic temperature.
+            ``"adapted"``: their covariance follows the weighted samples
+            (:func:`adapt_covariance`, CMA-ES's rank-mu update with the path
+            weights as recombination weights, as PI2-CMA) with its trace kept,
+            so that the scale is still ``lambda``'s annealing; needs an
+            automatic temperature.
     """
 
     n_samples: int = 256
@@ -164,9 +163,7 @@ class PIControlParams(NamedTuple):
             (noise standard deviation times ``decay`` per iteration; 1: off).
             LQ plans do not depend on ``lambda``, so annealing keeps them exact.
         cov_rate: ``covariance="adapted"``: learning rate ``c_mu`` of the
-            rank-mu update (CMA-ES eq. 47) in ``[0, 1)``.
-        path_rate: ``covariance="adapted"``: learning rate ``c_1`` of the
-            rank-one update from the evolution path (eq. 47), ``c_1 + c_mu < 1``.
+            rank-mu update (CMA-ES eq. 47), in ``(0, 1)``.
     """
 
     lam: jax.Array
@@ -175,11 +172,10 @@ class PIControlParams(NamedTuple):
     ess: jax.Array = jnp.asarray(0.0)
     decay: jax.Array = jnp.asarray(1.0)
     cov_rate: jax.Array = jnp.asarray(0.0)
-    path_rate: jax.Array = jnp.asarray(0.0)
 
 
 def pi_control_params(
-    lam, gamma=float("inf"), h=0.0, ess=0.0, decay=1.0, cov_rate=0.0, path_rate=0.0
+    lam, gamma=float("inf"), h=0.0, ess=0.0, decay=1.0, cov_rate=0.0
 ) -> PIControlParams:
     """Validated :class:`PIControlParams` (NumPy checks: nothing is compiled)."""
     if not (np.isfinite(lam) and lam > 0):
@@ -192,30 +188,23 @@ def pi_control_params(
         raise ValueError(f"ess must be in [0, 1) (0: off), got {ess}")
     if not (np.isfinite(decay) and 0 < decay <= 1):
         raise ValueError(f"decay must be in (0, 1], got {decay}")
-    if not (np.isfinite(cov_rate) and np.isfinite(path_rate)) or not (
-        cov_rate >= 0 and path_rate >= 0 and cov_rate + path_rate < 1
-    ):
-        raise ValueError(
-            "cov_rate and path_rate must be >= 0 with cov_rate + path_rate < 1, "
-            f"got {cov_rate}, {path_rate}"
-        )
-    values = (lam, gamma, h, ess, decay, cov_rate, path_rate)
+    if not (np.isfinite(cov_rate) and 0 <= cov_rate < 1):
+        raise ValueError(f"cov_rate must be in [0, 1) (0: off), got {cov_rate}")
+    values = (lam, gamma, h, ess, decay, cov_rate)
     return PIControlParams(*(jnp.asarray(v, float) for v in values))
 
 
 class PIControlState(NamedTuple):
     """``U: [T, m]`` plan (controls), ``V: [T, m]`` sampling nominal (the drift
     of the sampled diffusion; ``U = R^-1 A V``), ``key``, ``iteration``;
-    ``covariance="adapted"``: ``C: [J m, J m]`` covariance of the knots' draws
-    (``J`` knots) and ``path: [J m]`` its evolution path (else ``[0, 0]``,
-    ``[0]``)."""
+    ``C: [J m, J m]``: covariance of the knots' draws (``J`` knots;
+    ``covariance="adapted"``, else ``[0, 0]``)."""
 
     U: jax.Array
     V: jax.Array
     key: jax.Array
     iteration: jax.Array
     C: jax.Array
-    path: jax.Array
 
 
 class PIControlInfo(NamedTuple):
@@ -467,44 +456,33 @@ def covariance_factor(C):
     return Q * jnp.sqrt(e)
 
 
-def adapt_covariance(C, path, P, y, params, keep_trace: bool = False):
-    """One CMA-style update of the draws' covariance from the weighted samples.
+def adapt_covariance(C, P, y, rate):
+    """One update of the draws' covariance from the weighted samples.
 
-    With recombination weights ``P`` (the path weights, ``sum P = 1``) and the
-    draws ``y_k ~ N(0, C)`` (in units of the current noise scale) the mean moved
-    by ``sum_k P_k y_k`` and (Hansen 2016, "The CMA Evolution Strategy: A
-    Tutorial", eqs 24 and 47, without step-size control: the scale is
-    ``lambda``'s)
+    CMA-ES's rank-mu update (Hansen 2016, "The CMA Evolution Strategy: A
+    Tutorial", eq. 47 with ``c_1 = 0``) with the path weights ``P`` as the
+    recombination weights, as PI2-CMA does (Stulp & Sigaud 2012):
 
-        p <- (1 - c_c) p + sqrt(c_c (2 - c_c) mu_eff) sum_k P_k y_k
-        C <- (1 - c_1 - c_mu) C + c_1 p p^T + c_mu sum_k P_k y_k y_k^T
+        C <- (1 - c_mu) C + c_mu sum_k P_k y_k y_k^T,   y_k ~ N(0, C)
 
-    with ``mu_eff = 1 / sum P^2`` and ``c_c = (4 + mu_eff / n) / (n + 4 + 2
-    mu_eff / n)`` (eq. 56). Samples across a narrow valley are weighted out, so
-    the covariance shrinks there and stays (or grows, along the mean's path)
-    along it.
+    (``y_k`` the draw of sample ``k`` about the sampling nominal, in units of
+    the current noise scale), then rescaled to trace ``n``: the shape follows
+    the samples, the scale stays the annealing's. Samples across a narrow
+    valley are weighted out, so the variance there falls, while along the
+    valley it stays (or grows, where the samples ahead are favoured).
 
     Args:
-        C: ``[n, n]`` covariance; path: ``[n]``; P: ``[K]`` weights; y: ``[K, n]``
-            draws (zero for invalid samples); params: ``cov_rate`` (``c_mu``),
-            ``path_rate`` (``c_1``); keep_trace: rescale ``C`` to trace ``n``.
+        C: ``[n, n]``; P: ``[K]`` weights (sum 1); y: ``[K, n]`` draws (zero for
+            invalid samples); rate: ``c_mu``.
 
     Returns:
-        ``(C, path)`` updated; ``C``'s condition number at most
-        ``MAX_CONDITION``.
+        ``C: [n, n]``, trace ``n``, condition number at most ``MAX_CONDITION``.
     """
     n = C.shape[0]
-    mu_eff = 1.0 / jnp.sum(P**2)
-    c_c = (4 + mu_eff / n) / (n + 4 + 2 * mu_eff / n)
-    path = (1 - c_c) * path + jnp.sqrt(c_c * (2 - c_c) * mu_eff) * (P @ y)
-    rank_mu = jnp.einsum("k,ki,kj->ij", P, y, y)
-    c1, cmu = params.path_rate, params.cov_rate
-    C = (1 - c1 - cmu) * C + c1 * jnp.outer(path, path) + cmu * rank_mu
+    C = (1 - rate) * C + rate * jnp.einsum("k,ki,kj->ij", P, y, y)
     B = covariance_factor(0.5 * (C + C.T))
     C = B @ B.T
-    if keep_trace:
-        C = C * (n / jnp.trace(C))
-    return C, path
+    return C * (n / jnp.trace(C))
 
 
 def interpolation_matrix(T: int, spacing: int) -> np.ndarray:
@@ -613,8 +591,7 @@ def make_pi_control(
         return exact, full, phi, u_loc, v_loc, jnp.sum(bad)
 
     knots = interpolation_matrix(T, config.knot_spacing)
-    adapted = config.covariance != "fixed"
-    keep_trace = config.covariance == "shape"
+    adapted = config.covariance == "adapted"
 
     def deterministic_cost(x_init, U):
         X = rollout(problem, x_init, U, params_problem)
@@ -633,8 +610,7 @@ def make_pi_control(
             V0 = U0 @ (sig @ ca.R).T
         n = knots.shape[1] * m if adapted else 0
         C0 = jnp.eye(n, dtype=U0.dtype)
-        zero = jnp.zeros((), jnp.int32)
-        return PIControlState(U0, V0, key, zero, C0, jnp.zeros(n, U0.dtype))
+        return PIControlState(U0, V0, key, jnp.zeros((), jnp.int32), C0)
 
     def to_go(run, phi):
         """``[K, T]`` cost from each step on (``plan_weights="cost_to_go"``) or
@@ -675,17 +651,16 @@ def make_pi_control(
         if problem.bounded:
             V_new = jnp.clip(V_new, lower, upper)
         n_valid = jnp.maximum(valid.sum(), 1)
-        C, path = state.C, state.path
+        C = state.C
         if adapted:
-            C, path = adapt_covariance(
-                C, path, P[:, 0], jnp.where(valid[:, None], y, 0), params, keep_trace
-            )
+            y = jnp.where(valid[:, None], y, 0)
+            C = adapt_covariance(C, P[:, 0], y, params.cov_rate)
         # no valid sample: nothing to learn from, keep the plan and covariance
         any_valid = jnp.any(valid)
-        U_new, V_new, C, path = jax.tree.map(
+        U_new, V_new, C = jax.tree.map(
             lambda new, old: jnp.where(any_valid, new, old),
-            (U_new, V_new, C, path),
-            (state.U, state.V, state.C, state.path),
+            (U_new, V_new, C),
+            (state.U, state.V, state.C),
         )
         info = PIControlInfo(
             cost=deterministic_cost(x_init, U_new),
@@ -695,7 +670,7 @@ def make_pi_control(
             temperature=temp[0],
             risk_violations=jnp.sum(bad).astype(jnp.int32),
         )
-        new = PIControlState(U_new, V_new, key, state.iteration + 1, C, path)
+        new = PIControlState(U_new, V_new, key, state.iteration + 1, C)
         return new, info
 
     def solve(key, x_init, U0, params: PIControlParams, iterations: int):
@@ -759,10 +734,8 @@ def make_pi_control(
                 "(h or ess > 0): the path-integral weights (eq. 4.27) tie the noise "
                 "to lambda R^-1"
             )
-        if adapted and not float(params.cov_rate) + float(params.path_rate) > 0:
-            raise ValueError(
-                f"covariance={config.covariance} needs cov_rate + path_rate > 0"
-            )
+        if adapted and not float(params.cov_rate) > 0:
+            raise ValueError("covariance=adapted needs cov_rate > 0")
         if risk:
             if auto:
                 raise ValueError(

@@ -147,12 +147,12 @@ def test_ess_target_is_met_and_keeps_the_lq_plan_unbiased():
 
 def test_adapted_covariance_keeps_the_lq_plan_unbiased():
     """The fixed point of v_bar <- E_P[v] for a quadratic J does not depend on
-    the sampling covariance, so adapting it (CMA-style) keeps the plan exact."""
+    the sampling covariance, so adapting it keeps the plan exact."""
     sysd, x0, lam = CASES["1d"]
     U_star = riccati(**sysd, x0=x0, **SHORT)[0]
     prob = lq_problem(**sysd, **SHORT)
     solve = _plan(prob, 8192, "iterative", 15, cov="adapted")
-    params = pc.pi_control_params(lam, ess=0.2, cov_rate=0.3, path_rate=0.1)
+    params = pc.pi_control_params(lam, ess=0.2, cov_rate=0.5)
     st, info = solve(jax.random.PRNGKey(0), jnp.asarray(x0), params)
     err = np.max(np.abs(np.asarray(st.U) - U_star)) / np.max(np.abs(U_star))
     assert err < 0.05
@@ -164,48 +164,39 @@ def test_adapted_covariance_keeps_the_lq_plan_unbiased():
     )
     with pytest.raises(ValueError, match="automatic temperature"):
         ctl.check(pc.pi_control_params(lam, cov_rate=0.1))
+    with pytest.raises(ValueError, match="cov_rate > 0"):
+        ctl.check(pc.pi_control_params(lam, ess=0.1))
     with pytest.raises(ValueError, match="cov_rate"):
-        pc.pi_control_params(lam, cov_rate=0.7, path_rate=0.3)
+        pc.pi_control_params(lam, cov_rate=1.0)
 
 
-def test_rank_mu_update_is_the_tilted_gaussians_covariance():
+def test_rank_mu_update_follows_the_tilted_gaussian():
     """Draws y ~ N(0, C) weighted by exp(-J(y) / T), J = g^T y + y^T H y / 2:
-    the weighted covariance is (C^-1 + H / T)^-1 and the weighted mean is
-    -(C^-1 + H / T)^-1 g / T, in closed form (a Gaussian times a Gaussian)."""
+    the weighted second moment about the old mean is Sigma + s s^T with the
+    tilted Gaussian's Sigma = (C^-1 + H / T)^-1 and mean s = -Sigma g / T
+    (a Gaussian times a Gaussian); the update keeps the trace."""
     from pijax.weighting import exp_weights
 
-    n, K, temp, c_mu, c_1 = 3, 400_000, 2.0, 0.4, 0.1
+    n, K, temp, c_mu = 3, 200_000, 2.0, 0.4
     rng = np.random.default_rng(0)
     A = rng.normal(size=(n, n))
     C = A @ A.T + np.eye(n)
+    C *= n / np.trace(C)
     H = np.diag([4.0, 1.0, 0.1])  # a narrow valley along the last axis
     g = np.array([1.0, 0.0, -0.5])
     y = rng.multivariate_normal(np.zeros(n), C, size=K)
     J = y @ g + 0.5 * np.einsum("ki,ij,kj->k", y, H, y)
     P = exp_weights(jnp.asarray(J), 1.0 / temp)
-    params = pc.pi_control_params(1.0, cov_rate=c_mu, path_rate=c_1)
-    path0 = np.array([0.3, -0.2, 0.1])
-    C_new, path = pc.adapt_covariance(
-        jnp.asarray(C), jnp.asarray(path0), P, jnp.asarray(y), params
+    C_new = np.asarray(
+        pc.adapt_covariance(jnp.asarray(C), P, jnp.asarray(y), jnp.asarray(c_mu))
     )
     tilted = np.linalg.inv(np.linalg.inv(C) + H / temp)
     shift = -tilted @ g / temp
-    mu_eff = 1.0 / float(jnp.sum(P**2))
-    c_c = (4 + mu_eff / n) / (n + 4 + 2 * mu_eff / n)
-    path_ref = (1 - c_c) * path0 + np.sqrt(c_c * (2 - c_c) * mu_eff) * shift
-    np.testing.assert_allclose(np.asarray(path), path_ref, atol=0.02 * np.sqrt(mu_eff))
-    # rank-mu: the weighted second moment about the old mean is Sigma + s s^T
-    ref = (1 - c_1 - c_mu) * C + c_1 * np.outer(path, path)
-    ref += c_mu * (tilted + np.outer(shift, shift))
-    np.testing.assert_allclose(np.asarray(C_new), ref, atol=0.01 * np.abs(C).max())
-    assert np.all(np.linalg.eigvalsh(np.asarray(C_new)) > 0)
-    C_shape, _ = pc.adapt_covariance(
-        jnp.asarray(C), jnp.asarray(path0), P, jnp.asarray(y), params, True
-    )  # covariance="shape": the same direction, trace n
-    np.testing.assert_allclose(np.trace(np.asarray(C_shape)), n, rtol=1e-9)
-    np.testing.assert_allclose(
-        np.asarray(C_shape), np.asarray(C_new) * n / np.trace(np.asarray(C_new))
-    )
+    ref = (1 - c_mu) * C + c_mu * (tilted + np.outer(shift, shift))
+    np.testing.assert_allclose(C_new, ref * n / np.trace(ref), atol=0.01)
+    np.testing.assert_allclose(np.trace(C_new), n, rtol=1e-9)
+    # the variance across the valley (H = 4) fell relative to the one along it
+    assert C_new[0, 0] / C_new[2, 2] < 0.9 * C[0, 0] / C[2, 2]
 
 
 def test_covariance_factor_floors_the_condition_number():
