@@ -14,8 +14,18 @@ Printed last, for both swing-ups, measured in this run: the acceptance numbers
 of pi_control against iLQG (cost ratio, terminal error, final effective sample
 size, wall-time ratio of the compiled solves).
 
-Usage: ``python benchmarks/pi_control_vs_ilqg.py [--samples K] [--iterations N]``
-(default: ``configs/algo/pi_control.yaml``)
+The cart-pole's exploration covariance is adapted to the weighted samples
+(``configs/tuned/pi_control_cartpole.yaml``); ``--seeds 0,1,2`` adds the final
+cost of every seed (and, on the cart-pole, of the fixed isotropic covariance
+with the same settings). The setting was chosen by a rule fixed before the
+numbers: screen on seeds 0-2; admissible if every seed is within the cost
+limit with terminal error < 0.05 and ESS >= 10 and the same setting keeps the
+pendulum within its limit (else per task); among those the fewest samples x
+iterations, then the lowest mean cost; then report fresh seeds 3-5 as they are.
+
+Usage: ``python benchmarks/pi_control_vs_ilqg.py [--samples K] [--iterations N]
+[--seeds 0,1,2]`` (default: ``configs/algo/pi_control.yaml`` and the tuned
+files)
 """
 
 from __future__ import annotations
@@ -53,7 +63,7 @@ def timed(fn, *args, repeats=1):
     return out, wall
 
 
-def compare(task_name, samples=None, iterations=None):
+def compare(task_name, samples=None, iterations=None, seeds=()):
     cfg = _cfg([f"task={task_name}", "algo=ilqg"])
     task = envs.make_task(task_name, **cfg["task"])
     x0, U0 = jnp.asarray(task.x0, float), task.initial_controls(jnp.result_type(float))
@@ -82,6 +92,18 @@ def compare(task_name, samples=None, iterations=None):
         f"{iterations * samples:7d}  wall {t_pi:7.2f} s  final ESS "
         f"{float(info.ess[-1]):.1f}"
     )
+    variants = [("", pcfg["algo"])]
+    if pcfg["algo"].get("covariance", "fixed") != "fixed":
+        variants.append(("fixed covariance ", dict(pcfg["algo"], covariance="fixed")))
+    for label, acfg in variants if seeds else ():
+        c, p_ = pic_runner.build(acfg, task)
+        f = jax.jit(lambda k, c=c, p_=p_: c.solve(k, x0, U0, p_, iterations)[1].cost)
+        costs = [float(f(jax.random.PRNGKey(s))[-1]) for s in seeds]
+        ratios = np.round(np.divide(costs, float(res.cost)), 3).tolist()
+        print(
+            f"{task_name:9s} pi_control {label}seeds {list(seeds)}: final cost "
+            f"{np.round(costs, 4).tolist()} ({ratios}x iLQG)"
+        )
     cost_ratio = float(info.cost[-1]) / float(res.cost)
     rollout_ratio = iterations * samples / max(it * n_alpha, 1)
     print(
@@ -167,11 +189,13 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--samples", type=int, default=None)
     ap.add_argument("--iterations", type=int, default=None)
+    ap.add_argument("--seeds", default="", help="e.g. 0,1,2: final cost per seed")
     args = ap.parse_args()
+    seeds = tuple(int(s) for s in args.seeds.split(",") if s)
     # issue 11's acceptance: cost ratio, terminal error [rad or state norm], ESS,
     # wall ratio
     limits = {"pendulum": 1.2, "cartpole": 1.5}
-    rows = {n: compare(n, args.samples, args.iterations) for n in limits}
+    rows = {n: compare(n, args.samples, args.iterations, seeds) for n in limits}
     passive_vs_iterative(args.samples, args.iterations)
     risk_sensitivity(16384)
     print(

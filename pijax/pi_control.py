@@ -52,6 +52,15 @@ a quadratic ``J`` the fixed point of ``v_bar <- E_P[v]`` is still the exact
 minimiser (a Gaussian tilted by ``exp(-J / T)`` keeps its mean at the minimiser
 of ``J`` when ``v_bar`` is there), so LQ plans stay unbiased.
 
+**Exploration covariance.** With an automatic temperature the noise
+covariance is free (it only sets the sampling distribution), and on the
+cart-pole swing-up the isotropic one crawls along a narrow valley of ``J``.
+``covariance="adapted"`` samples the knots from ``N(0, C)`` and updates ``C``
+from the weighted draws (:func:`adapt_covariance`: CMA-ES's rank-mu update,
+with the path weights as recombination weights, as PI2-CMA), keeping its
+trace so the scale is still the annealed ``lambda``'s; the fixed point of the
+plan on quadratic ``J`` is unchanged.
+
 Box-bounded controls (``problem.lower/upper``): the sampled control is clipped
 before it is applied and the clipped deviation enters the weights; the plan is
 clipped to the box exactly.

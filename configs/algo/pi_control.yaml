@@ -20,6 +20,9 @@ ess: 0.025              # target effective sample size, fraction of samples (0: 
 h: 0.0                  # > 0 (and ess = 0): eq. 6.27-style temperature (max S - min S) / h
 knot_spacing: 10        # smooth exploration: knots every 10 steps (0: white, needs ess or h)
 decay: 0.95             # annealing of lambda per iteration (1: off)
+covariance: fixed       # fixed | adapted: the knots' covariance follows the weighted
+                        # samples (rank-mu update, trace kept; needs ess or h > 0)
+cov_rate: 0.0           # adapted: learning rate of the rank-mu update, in (0, 1)
 risk_sensitive: false   # 4.7: use the task's noise matrix as disturbance C (needs ess = h = 0, knot_spacing = 0)
 gamma: null             # risk parameter (null: risk neutral); checked against eq. 4.58
 state_dependent_G: true
