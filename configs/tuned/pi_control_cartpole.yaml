@@ -14,4 +14,5 @@ lam: 0.003
 covariance: adapted
 cov_rate: 0.5
 decay: 0.96
+ess: 0.04               # effective sample size 20 of 512
 iterations: 100         # 512 x 100 keeps the wall time within 5x iLQG's
