@@ -17,11 +17,13 @@ size, wall-time ratio of the compiled solves).
 The cart-pole's exploration covariance is adapted to the weighted samples
 (``configs/tuned/pi_control_cartpole.yaml``); ``--seeds 0,1,2`` adds the final
 cost of every seed (and, on the cart-pole, of the fixed isotropic covariance
-with the same settings). The setting was chosen by a rule fixed before the
-numbers: screen on seeds 0-2; admissible if every seed is within the cost
-limit with terminal error < 0.05 and ESS >= 10 and the same setting keeps the
-pendulum within its limit (else per task); among those the fewest samples x
-iterations, then the lowest mean cost; then report fresh seeds 3-5 as they are.
+with the same settings). The setting was chosen by rules fixed before the
+numbers. Round 1: screen on seeds 0-2; admissible if every seed is within the
+cost limit with terminal error < 0.05 and ESS >= 10 and the same setting keeps
+the pendulum within its limit (else per task); among those the fewest samples x
+iterations, then the lowest mean cost; report fresh seeds 3-5 as they are (two
+of three were above 1.5x). Round 2: the lowest worst cost over seeds 0-5 among
+five variants of that setting, confirmed on fresh seeds 6-8.
 
 Usage: ``python benchmarks/pi_control_vs_ilqg.py [--samples K] [--iterations N]
 [--seeds 0,1,2]`` (default: ``configs/algo/pi_control.yaml`` and the tuned
