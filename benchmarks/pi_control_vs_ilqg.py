@@ -84,8 +84,11 @@ def compare(task_name, samples=None, iterations=None, seeds=()):
     pcfg = _cfg(over)
     samples, iterations = pcfg["algo"]["samples"], pcfg["algo"]["iterations"]
     ctl, params = pic_runner.build(pcfg["algo"], task)
-    solve = jax.jit(lambda k: ctl.solve(k, x0, U0, params, iterations))
-    (state, info), t_pi = timed(solve, jax.random.PRNGKey(0), repeats=3)
+    # params as an argument, as the runner calls it (constants folded into the
+    # compiled solve round differently in float32, and the swing-ups amplify
+    # rounding: the same seed then ends elsewhere in the valley)
+    solve = jax.jit(lambda k, p: ctl.solve(k, x0, U0, p, iterations))
+    (state, info), t_pi = timed(solve, jax.random.PRNGKey(0), params, repeats=3)
     X = np.asarray(rollout(task.problem, x0, state.U, task.params))
     err = task.terminal_error(X)
     print(
@@ -99,8 +102,8 @@ def compare(task_name, samples=None, iterations=None, seeds=()):
         variants.append(("fixed covariance ", dict(pcfg["algo"], covariance="fixed")))
     for label, acfg in variants if seeds else ():
         c, p_ = pic_runner.build(acfg, task)
-        f = jax.jit(lambda k, c=c, p_=p_: c.solve(k, x0, U0, p_, iterations)[1].cost)
-        costs = [float(f(jax.random.PRNGKey(s))[-1]) for s in seeds]
+        f = jax.jit(lambda k, p, c=c: c.solve(k, x0, U0, p, iterations)[1].cost)
+        costs = [float(f(jax.random.PRNGKey(s), p_)[-1]) for s in seeds]
         ratios = np.round(np.divide(costs, float(res.cost)), 3).tolist()
         print(
             f"{task_name:9s} pi_control {label}seeds {list(seeds)}: final cost "
