@@ -52,6 +52,15 @@ a quadratic ``J`` the fixed point of ``v_bar <- E_P[v]`` is still the exact
 minimiser (a Gaussian tilted by ``exp(-J / T)`` keeps its mean at the minimiser
 of ``J`` when ``v_bar`` is there), so LQ plans stay unbiased.
 
+**Exploration covariance.** With an automatic temperature the noise
+covariance is free (it only sets the sampling distribution), and on the
+cart-pole swing-up the isotropic one crawls along a narrow valley of ``J``.
+``covariance="adapted"`` samples the knots from ``N(0, C)`` and updates ``C``
+from the weighted draws (:func:`adapt_covariance`: CMA-ES's rank-mu update,
+with the path weights as recombination weights, as PI2-CMA), keeping its
+trace so the scale is still the annealed ``lambda``'s; the fixed point of the
+plan on quadratic ``J`` is unchanged.
+
 Box-bounded controls (``problem.lower/upper``): the sampled control is clipped
 before it is applied and the clipped deviation enters the weights; the plan is
 clipped to the box exactly.
@@ -84,6 +93,11 @@ from pijax.weighting import effective_sample_size, exp_weights, range_weights
 
 MODES = ("iterative", "passive")
 PLAN_WEIGHTS = ("path", "cost_to_go")
+COVARIANCES = ("fixed", "adapted")
+# Largest condition number kept in an adapted covariance: float32's eigh
+# resolves eigenvalues down to ~1e-7 of the largest, so smaller ones are noise
+# (and a Cholesky of them fails).
+MAX_CONDITION = 1e6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,6 +121,12 @@ class PIControlConfig:
             steps (unit variance per step), smooth exploration for the
             automatic temperatures (``h`` or ``ess`` > 0), whose fixed point
             for quadratic costs does not depend on the noise covariance.
+        covariance: ``"fixed"`` (the knots' draws are independent) or
+            ``"adapted"``: their covariance follows the weighted samples
+            (:func:`adapt_covariance`, CMA-ES's rank-mu update with the path
+            weights as recombination weights, as PI2-CMA) with its trace kept,
+            so that the scale is still ``lambda``'s annealing; needs an
+            automatic temperature.
     """
 
     n_samples: int = 256
@@ -115,6 +135,7 @@ class PIControlConfig:
     risk_sensitive: bool = False
     plan_weights: str = "path"
     knot_spacing: int = 0
+    covariance: str = "fixed"
 
     def __post_init__(self):
         if self.n_samples < 2:
@@ -124,6 +145,11 @@ class PIControlConfig:
         if self.knot_spacing < 0 or self.knot_spacing == 1:
             raise ValueError(
                 f"knot_spacing must be 0 (white) or >= 2, got {self.knot_spacing}"
+            )
+        if self.covariance not in COVARIANCES:
+            raise ValueError(
+                f"unknown covariance {self.covariance!r}; "
+                f"valid: {', '.join(COVARIANCES)}"
             )
         if self.plan_weights not in PLAN_WEIGHTS:
             raise ValueError(
@@ -145,6 +171,8 @@ class PIControlParams(NamedTuple):
         decay: annealing, ``lambda_i = lambda decay^(2 i)`` at iteration ``i``
             (noise standard deviation times ``decay`` per iteration; 1: off).
             LQ plans do not depend on ``lambda``, so annealing keeps them exact.
+        cov_rate: ``covariance="adapted"``: learning rate ``c_mu`` of the
+            rank-mu update (CMA-ES eq. 47), in ``(0, 1)``.
     """
 
     lam: jax.Array
@@ -152,10 +180,11 @@ class PIControlParams(NamedTuple):
     h: jax.Array = jnp.asarray(0.0)
     ess: jax.Array = jnp.asarray(0.0)
     decay: jax.Array = jnp.asarray(1.0)
+    cov_rate: jax.Array = jnp.asarray(0.0)
 
 
 def pi_control_params(
-    lam, gamma=float("inf"), h=0.0, ess=0.0, decay=1.0
+    lam, gamma=float("inf"), h=0.0, ess=0.0, decay=1.0, cov_rate=0.0
 ) -> PIControlParams:
     """Validated :class:`PIControlParams` (NumPy checks: nothing is compiled)."""
     if not (np.isfinite(lam) and lam > 0):
@@ -168,18 +197,23 @@ def pi_control_params(
         raise ValueError(f"ess must be in [0, 1) (0: off), got {ess}")
     if not (np.isfinite(decay) and 0 < decay <= 1):
         raise ValueError(f"decay must be in (0, 1], got {decay}")
-    values = (lam, gamma, h, ess, decay)
+    if not (np.isfinite(cov_rate) and 0 <= cov_rate < 1):
+        raise ValueError(f"cov_rate must be in [0, 1) (0: off), got {cov_rate}")
+    values = (lam, gamma, h, ess, decay, cov_rate)
     return PIControlParams(*(jnp.asarray(v, float) for v in values))
 
 
 class PIControlState(NamedTuple):
     """``U: [T, m]`` plan (controls), ``V: [T, m]`` sampling nominal (the drift
-    of the sampled diffusion; ``U = R^-1 A V``), ``key``, ``iteration``."""
+    of the sampled diffusion; ``U = R^-1 A V``), ``key``, ``iteration``;
+    ``C: [J m, J m]``: covariance of the knots' draws (``J`` knots;
+    ``covariance="adapted"``, else ``[0, 0]``)."""
 
     U: jax.Array
     V: jax.Array
     key: jax.Array
     iteration: jax.Array
+    C: jax.Array
 
 
 class PIControlInfo(NamedTuple):
@@ -423,6 +457,43 @@ def check_risk_condition(ca: ControlAffine, x0, params: PIControlParams):
         )
 
 
+def covariance_factor(C):
+    """``B: [n, n]`` with ``B B^T = C`` (eigendecomposition, eigenvalues floored
+    at ``max / MAX_CONDITION``, robust where a Cholesky fails in float32)."""
+    e, Q = jnp.linalg.eigh(C)
+    e = jnp.maximum(e, jnp.max(e) / MAX_CONDITION)
+    return Q * jnp.sqrt(e)
+
+
+def adapt_covariance(C, P, y, rate):
+    """One update of the draws' covariance from the weighted samples.
+
+    CMA-ES's rank-mu update (Hansen 2016, "The CMA Evolution Strategy: A
+    Tutorial", eq. 47 with ``c_1 = 0``) with the path weights ``P`` as the
+    recombination weights, as PI2-CMA does (Stulp & Sigaud 2012):
+
+        C <- (1 - c_mu) C + c_mu sum_k P_k y_k y_k^T,   y_k ~ N(0, C)
+
+    (``y_k`` the draw of sample ``k`` about the sampling nominal, in units of
+    the current noise scale), then rescaled to trace ``n``: the shape follows
+    the samples, the scale stays the annealing's. Samples across a narrow
+    valley are weighted out, so the variance there falls, while along the
+    valley it stays (or grows, where the samples ahead are favoured).
+
+    Args:
+        C: ``[n, n]``; P: ``[K]`` weights (sum 1); y: ``[K, n]`` draws (zero for
+            invalid samples); rate: ``c_mu``.
+
+    Returns:
+        ``C: [n, n]``, trace ``n``, condition number at most ``MAX_CONDITION``.
+    """
+    n = C.shape[0]
+    C = (1 - rate) * C + rate * jnp.einsum("k,ki,kj->ij", P, y, y)
+    B = covariance_factor(0.5 * (C + C.T))
+    C = B @ B.T
+    return C * (n / jnp.trace(C))
+
+
 def interpolation_matrix(T: int, spacing: int) -> np.ndarray:
     """``[T, J]`` linear interpolation between knots every ``spacing`` steps,
     rows scaled so that unit-variance knots give unit variance at every step."""
@@ -529,6 +600,7 @@ def make_pi_control(
         return exact, full, phi, u_loc, v_loc, jnp.sum(bad)
 
     knots = interpolation_matrix(T, config.knot_spacing)
+    adapted = config.covariance == "adapted"
 
     def deterministic_cost(x_init, U):
         X = rollout(problem, x_init, U, params_problem)
@@ -545,7 +617,9 @@ def make_pi_control(
         if risk and params is not None:
             sig = control_covariance(ca.G0, R_inv, ca.C0, params.gamma)
             V0 = U0 @ (sig @ ca.R).T
-        return PIControlState(U0, V0, key, jnp.zeros((), jnp.int32))
+        n = knots.shape[1] * m if adapted else 0
+        C0 = jnp.eye(n, dtype=U0.dtype)
+        return PIControlState(U0, V0, key, jnp.zeros((), jnp.int32), C0)
 
     def to_go(run, phi):
         """``[K, T]`` cost from each step on (``plan_weights="cost_to_go"``) or
@@ -557,11 +631,17 @@ def make_pi_control(
     def update(state: PIControlState, x_init, params: PIControlParams, V_sample=None):
         """One iteration; ``V_sample`` (passive mode) is the sampling nominal."""
         key, sub = jax.random.split(state.key)
-        if config.knot_spacing:
-            z = jax.random.normal(sub, (config.n_samples, knots.shape[1], m))
-            z = jnp.einsum("tj,kjm->ktm", jnp.asarray(knots, x_init.dtype), z)
+        K, J = config.n_samples, knots.shape[1]
+        if adapted:  # y_k ~ N(0, C) over the knots (J m), C = L_C L_C^T
+            w = jax.random.normal(sub, (K, J * m), x_init.dtype)
+            y = w @ covariance_factor(state.C).T
+            z = y.reshape(K, J, m)
+        elif config.knot_spacing:
+            z = jax.random.normal(sub, (K, J, m))
         else:
-            z = jax.random.normal(sub, (config.n_samples, T, m), x_init.dtype)
+            z = jax.random.normal(sub, (K, T, m), x_init.dtype)
+        if config.knot_spacing:
+            z = jnp.einsum("tj,kjm->ktm", jnp.asarray(knots, x_init.dtype), z)
         nominal = state.V if V_sample is None else V_sample
         lam = params.lam * params.decay ** (2 * state.iteration.astype(z.dtype))
         exact, full, phi, u_loc, v_loc, bad = jax.vmap(
@@ -580,6 +660,17 @@ def make_pi_control(
         if problem.bounded:
             V_new = jnp.clip(V_new, lower, upper)
         n_valid = jnp.maximum(valid.sum(), 1)
+        C = state.C
+        if adapted:
+            y = jnp.where(valid[:, None], y, 0)
+            C = adapt_covariance(C, P[:, 0], y, params.cov_rate)
+        # no valid sample: nothing to learn from, keep the plan and covariance
+        any_valid = jnp.any(valid)
+        U_new, V_new, C = jax.tree.map(
+            lambda new, old: jnp.where(any_valid, new, old),
+            (U_new, V_new, C),
+            (state.U, state.V, state.C),
+        )
         info = PIControlInfo(
             cost=deterministic_cost(x_init, U_new),
             path_cost=jnp.sum(jnp.where(valid, S_exact[:, 0], 0.0)) / n_valid,
@@ -588,7 +679,8 @@ def make_pi_control(
             temperature=temp[0],
             risk_violations=jnp.sum(bad).astype(jnp.int32),
         )
-        return PIControlState(U_new, V_new, key, state.iteration + 1), info
+        new = PIControlState(U_new, V_new, key, state.iteration + 1, C)
+        return new, info
 
     def solve(key, x_init, U0, params: PIControlParams, iterations: int):
         """``iterations`` updates from ``U0`` via ``lax.scan``; returns
@@ -645,6 +737,14 @@ def make_pi_control(
                 "knot_spacing > 0 needs an automatic temperature (h or ess > 0): "
                 "the path-integral weights (eq. 4.27) assume white noise"
             )
+        if adapted and not auto:
+            raise ValueError(
+                f"covariance={config.covariance} needs an automatic temperature "
+                "(h or ess > 0): the path-integral weights (eq. 4.27) tie the noise "
+                "to lambda R^-1"
+            )
+        if adapted and not float(params.cov_rate) > 0:
+            raise ValueError("covariance=adapted needs cov_rate > 0")
         if risk:
             if auto:
                 raise ValueError(

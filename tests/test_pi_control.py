@@ -61,13 +61,14 @@ def riccati(A, G, Q, R, Qf, x0, R_drift=None, horizon=T, dt=DT):
 
 
 @functools.cache
-def _plan(problem, K, mode, iterations, plan_weights="path", risk=False):
+def _plan(problem, K, mode, iterations, plan_weights="path", risk=False, cov="fixed"):
     cfg = pc.PIControlConfig(
         n_samples=K,
         mode=mode,
         state_dependent_G=False,
         risk_sensitive=risk,
         plan_weights=plan_weights,
+        covariance=cov,
     )
     ctl = pc.make_pi_control(cfg, problem, None, jnp.ones(problem.n_state))
     zeros = jnp.zeros((problem.horizon, problem.n_control))
@@ -142,6 +143,68 @@ def test_ess_target_is_met_and_keeps_the_lq_plan_unbiased():
     np.testing.assert_allclose(np.asarray(info.ess), 0.2 * 8192, rtol=1e-3)
     err = np.max(np.abs(np.asarray(st.U) - U_star)) / np.max(np.abs(U_star))
     assert err < 0.05
+
+
+def test_adapted_covariance_keeps_the_lq_plan_unbiased():
+    """The fixed point of v_bar <- E_P[v] for a quadratic J does not depend on
+    the sampling covariance, so adapting it keeps the plan exact."""
+    sysd, x0, lam = CASES["1d"]
+    U_star = riccati(**sysd, x0=x0, **SHORT)[0]
+    prob = lq_problem(**sysd, **SHORT)
+    solve = _plan(prob, 8192, "iterative", 15, cov="adapted")
+    params = pc.pi_control_params(lam, ess=0.2, cov_rate=0.5)
+    st, info = solve(jax.random.PRNGKey(0), jnp.asarray(x0), params)
+    err = np.max(np.abs(np.asarray(st.U) - U_star)) / np.max(np.abs(U_star))
+    assert err < 0.05
+    C = np.asarray(st.C)
+    assert C.shape == (T_SHORT, T_SHORT) and np.all(np.linalg.eigvalsh(C) > 0)
+    assert not np.allclose(C, np.eye(T_SHORT), atol=0.05)  # it did adapt
+    ctl = pc.make_pi_control(
+        pc.PIControlConfig(n_samples=8, covariance="adapted"), prob, None, x0
+    )
+    with pytest.raises(ValueError, match="automatic temperature"):
+        ctl.check(pc.pi_control_params(lam, cov_rate=0.1))
+    with pytest.raises(ValueError, match="cov_rate > 0"):
+        ctl.check(pc.pi_control_params(lam, ess=0.1))
+    with pytest.raises(ValueError, match="cov_rate"):
+        pc.pi_control_params(lam, cov_rate=1.0)
+
+
+def test_rank_mu_update_follows_the_tilted_gaussian():
+    """Draws y ~ N(0, C) weighted by exp(-J(y) / T), J = g^T y + y^T H y / 2:
+    the weighted second moment about the old mean is Sigma + s s^T with the
+    tilted Gaussian's Sigma = (C^-1 + H / T)^-1 and mean s = -Sigma g / T
+    (a Gaussian times a Gaussian); the update keeps the trace."""
+    from pijax.weighting import exp_weights
+
+    n, K, temp, c_mu = 3, 200_000, 2.0, 0.4
+    rng = np.random.default_rng(0)
+    A = rng.normal(size=(n, n))
+    C = A @ A.T + np.eye(n)
+    C *= n / np.trace(C)
+    H = np.diag([4.0, 1.0, 0.1])  # a narrow valley along the last axis
+    g = np.array([1.0, 0.0, -0.5])
+    y = rng.multivariate_normal(np.zeros(n), C, size=K)
+    J = y @ g + 0.5 * np.einsum("ki,ij,kj->k", y, H, y)
+    P = exp_weights(jnp.asarray(J), 1.0 / temp)
+    C_new = np.asarray(
+        pc.adapt_covariance(jnp.asarray(C), P, jnp.asarray(y), jnp.asarray(c_mu))
+    )
+    tilted = np.linalg.inv(np.linalg.inv(C) + H / temp)
+    shift = -tilted @ g / temp
+    ref = (1 - c_mu) * C + c_mu * (tilted + np.outer(shift, shift))
+    np.testing.assert_allclose(C_new, ref * n / np.trace(ref), atol=0.01)
+    np.testing.assert_allclose(np.trace(C_new), n, rtol=1e-9)
+    # the variance across the valley (H = 4) fell relative to the one along it
+    assert C_new[0, 0] / C_new[2, 2] < 0.9 * C[0, 0] / C[2, 2]
+
+
+def test_covariance_factor_floors_the_condition_number():
+    Q = np.linalg.qr(np.random.default_rng(1).normal(size=(4, 4)))[0]
+    C = Q @ np.diag([1.0, 1e-3, 1e-9, 0.0]) @ Q.T  # singular
+    B = np.asarray(pc.covariance_factor(jnp.asarray(C)))
+    e = np.linalg.eigvalsh(B @ B.T)
+    np.testing.assert_allclose(e, [1e-6, 1e-6, 1e-3, 1.0], rtol=1e-6, atol=1e-12)
 
 
 def test_ess_temperature_bisection_hits_the_target():
