@@ -35,7 +35,8 @@ import numpy as np
 import envs
 from experiments import io, plots
 from experiments.registry import get_algorithm
-from experiments.reproduce import THESIS_TABLE, load_config
+from experiments.repro.configs import load
+from experiments.repro.report import THESIS_TABLE
 from pijax import engine
 
 ALGOS = ("pi2", "pi2_cma", "pibb", "cmaes")
@@ -54,11 +55,6 @@ TASKS = (
     ("gap_jump", "gap_jump", {}, None, {}),
     ("rhythmic_viapoint", "rhythmic_viapoint", {}, None, {}),
 )
-# Settings a config does not carry yet: PI2's exploration on the rhythmic task
-# (configs/tuned/ has no pi2 file for it). Mean cost after 200
-# updates (runner, seed 0): noise 0.03: 1080 (3 runs), 0.05: 1161 (5 runs),
-# 0.1 (the default): 1821 (5 runs), 0.3: 6081 (3 runs); initial ~3100.
-ALGO_OVERRIDES = {("rhythmic_viapoint", "pi2"): {"noise": 0.05}}
 THESIS_DOF = {2: 0, 10: 1, 50: 2}
 FRACTIONS = (0.1, 0.01)
 NEAR_BEST = 1.1  # roll-outs to NEAR_BEST x the best final mean cost of the task
@@ -66,8 +62,9 @@ NEAR_BEST = 1.1  # roll-outs to NEAR_BEST x the best final mean cost of the task
 
 def run_pair(task_name, algo, task_kw, runs, updates, seed):
     """One algorithm on one task; returns a dict of numbers (curves as arrays)."""
-    task_cfg, algo_cfg = load_config(task_name, algo, **task_kw)
-    algo_cfg.update(ALGO_OVERRIDES.get((task_name, algo), {}))
+    # the settings of ``pijax-run task=<task> algo=<algo>`` (tuned files included)
+    overrides = [f"task.{k}={v}" for k, v in task_kw.items()]
+    task_cfg, algo_cfg = load(task_name, algo, overrides)
     task = envs.make_task(task_name, **task_cfg)
     learner, params = get_algorithm(algo).build(algo_cfg, task)
     updates = int(updates or task_cfg["updates"])

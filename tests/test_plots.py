@@ -155,3 +155,17 @@ def test_imports_choose_no_backend_and_a_users_choice_stands():
         MPLBACKEND="svg",
     )
     assert r.returncode == 0, r.stderr
+
+
+def test_compare_beyond_runs_a_pair_with_the_runners_settings():
+    """The beyond-the-thesis comparison composes its configs as ``pijax-run``
+    does (it once imported a helper that had moved, unnoticed)."""
+    from experiments import compare_beyond
+    from experiments.repro.configs import load
+
+    out = compare_beyond.run_pair("viapoint_ndof", "pibb", {"dof": 2}, 2, 4, 0)
+    assert out["runs"] == 2 and out["updates"] == 4
+    assert np.all(np.isfinite(out["final"])) and out["nan_rollouts"] == 0
+    assert out["mean"].shape == (5,) and np.isclose(out["mean"][0], out["initial"])
+    # the tuned file of the rhythmic task is what pijax-run uses (noise 0.05)
+    assert load("rhythmic_viapoint", "pi2")[1]["noise"] == 0.05
