@@ -243,7 +243,9 @@ def _pass(
             kHk = -jnp.sum(k * Qu, axis=0)
         Vxx_new = 0.5 * (Vxx_new + tr(Vxx_new))
         dV_new = dV + jnp.stack([jnp.sum(k * Qu, axis=0), 0.5 * kHk])
-        out = (k, K, Vx, Vxx, free, Qu)
+        # the new value (V_t) as output, not the incoming carry: no copy of
+        # the carry per step
+        out = (k, K, Vx_new, Vxx_new, free, Qu)
         return (Vx_new, Vxx_new, dV_new, ok & ok_t), out
 
     init = (
@@ -257,8 +259,8 @@ def _pass(
     )
     if free is None:
         free = jnp.ones_like(Qu, dtype=bool)
-    Vx = jnp.concatenate([Vx0[None], Vx], axis=0)
-    Vxx = jnp.concatenate([Vxx0[None], Vxx], axis=0)
+    Vx = jnp.concatenate([Vx, lin.hx[None]], axis=0)  # V_0 .. V_T
+    Vxx = jnp.concatenate([Vxx, lin.hxx[None]], axis=0)
 
     # A non-finite gain reaches V_0 through the value recursion (0 * inf and
     # NaN products stay NaN), so V_0 and dV stand for the whole pass (checking
