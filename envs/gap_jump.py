@@ -401,14 +401,19 @@ class GapJumpTask:
         from pijax.task import noiseless_cost
 
         th = jnp.asarray(theta)
-        sim = self.simulate(th)
-        qpos = np.asarray(sim.qpos, float)
+        # one simulation with the hold: its first steps are the jump itself
+        # (the same controls, so the same states)
+        rest = np.asarray(self.simulate(th, hold=REST_HOLD).qpos, float)
+        qpos = rest[: len(rest) - int(round(REST_HOLD / self.settings.dt))]
+        at_rest = {
+            "nose_progress_at_rest": float("nan"),
+            "whole_body_beyond_at_rest": False,
+            "nose_settle": float("nan"),
+        }
         if not np.all(np.isfinite(qpos)):
             return {
                 "nose_progress": float("nan"),
-                "nose_progress_at_rest": float("nan"),
-                "whole_body_beyond_at_rest": False,
-                "nose_settle": float("nan"),
+                **at_rest,
                 "body_progress": float("nan"),
                 "x_nose": float("nan"),
                 "whole_body_beyond": False,
@@ -418,12 +423,6 @@ class GapJumpTask:
                 "cost": float("nan"),
             }
         end = self.pose_metrics(qpos)
-        rest = np.asarray(self.simulate(th, hold=REST_HOLD).qpos, float)
-        at_rest = {
-            "nose_progress_at_rest": float("nan"),
-            "whole_body_beyond_at_rest": False,
-            "nose_settle": float("nan"),
-        }
         if np.all(np.isfinite(rest)):
             m = self.pose_metrics(rest)
             at_rest = {
