@@ -172,10 +172,7 @@ def _profile(task, variant, x0s, sp):
             lambda lin, U: backward_pass(lin, U, 0.0, 0.0, -inf, inf, U, e),
             lambda s, lin, b: (lin, s.U),
         ),
-        "one line-search trial": (
-            lambda k, s, K: trial(k, s, K),
-            lambda s, lin, b: (b.k, s, b.K),
-        ),
+        "one line-search trial": (trial, lambda s, lin, b: (b.k, s, b.K)),
     }
     rows = []
     for name, (fn, pick) in parts.items():

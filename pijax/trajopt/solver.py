@@ -406,9 +406,9 @@ def _machinery(
     clip = problem.bounded and config.box != "none"
     lean = config.derivatives == "autodiff"  # host / MJX expansions are dear
     noisy = expansion.noise_order > 0 and problem.noise is not None
-    carry_k = use_boxqp or not (lean and lean_gains)
-    carry_S = noisy or not (lean and lean_gains)
-    carry_K = not (lean and lean_gains)
+    carry_K = not (lean and lean_gains)  # else recomputed in ``finish``
+    carry_k = use_boxqp or carry_K  # the box-QP's warm start
+    carry_S = noisy or carry_K  # the noise term's value Hessians
 
     def lin_of(X, U):
         return linearize(
@@ -463,6 +463,9 @@ def _machinery(
         mu, delta, _, bwd = jax.lax.while_loop(again, retry, c0)
         return mu, delta, bwd
 
+    def warm(s: _State):  # the box-QP's warm start (unused without the box-QP)
+        return s.k if carry_k else jnp.zeros_like(s.U)
+
     def init(x0, U0) -> _State:
         U0 = jnp.clip(U0, lower, upper) if clip else U0
         X0 = rollout(problem, x0, U0, params)
@@ -490,8 +493,7 @@ def _machinery(
 
     def body(s: _State) -> _State:
         lin_s = lin_of(s.X, s.U) if lean else s.lin
-        k_warm = s.k if carry_k else jnp.zeros_like(s.U)
-        mu, delta, bwd = regularised_backward(lin_s, s.U, s.mu, s.delta, k_warm)
+        mu, delta, bwd = regularised_backward(lin_s, s.U, s.mu, s.delta, warm(s))
         if carry_S:
             # Re-base the current expected cost on the new S (eq. 8.7, last line).
             S = jnp.where(bwd.ok, bwd.Vxx, s.S)
@@ -628,9 +630,8 @@ def _machinery(
     def finish(s: _State) -> TrajOptResult:
         k, K, Vxx = s.k, s.K, s.S
         if not carry_K:  # the last iteration's backward pass, recomputed
-            k_warm = s.k if carry_k else jnp.zeros_like(s.U)
             _, _, bwd = regularised_backward(
-                lin_of(s.X, s.U), s.U, s.mu, s.delta, k_warm
+                lin_of(s.X, s.U), s.U, s.mu, s.delta, warm(s)
             )
             k, K = bwd.k, bwd.K
             Vxx = s.S if carry_S else bwd.Vxx
