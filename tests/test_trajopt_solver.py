@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from envs.trajopt_tasks import unicycle
+from envs.trajopt_tasks import pendulum, unicycle
 from experiments.trajopt import settings
 from pijax.trajopt import (
     CONVERGED,
@@ -265,21 +265,29 @@ def test_no_recompilation_across_iterations_and_start_states():
 def test_vmap_over_start_states_matches_single_solves():
     task = unicycle(horizon=20)
     solver = make_solver(task.problem, SolverConfig(variant="ilqr"))
-    X0 = jnp.array([[-1.0, -1.0, 1.0], [0.5, 0.2, -0.4], [1.0, 0.0, 0.0]])
+    X0 = jnp.array(
+        [[-1.0, -1.0, 1.0], [0.5, 0.2, -0.4], [1.0, 0.0, 0.0], [0.1, -0.8, 2.5],
+         [-0.3, 0.9, -2.0]]
+    )  # fmt: skip
     U0, sp = jnp.zeros((20, 2)), solver_params()
     batch = jax.vmap(solver, in_axes=(0, None, None, None))(X0, U0, task.params, sp)
-    for i in range(3):
+    for i in range(5):
         single = solver(X0[i], U0, task.params, sp)
         np.testing.assert_allclose(batch.U[i], single.U, atol=1e-10)
         assert int(batch.iterations[i]) == int(single.iterations)
     assert np.all(np.asarray(batch.status) == CONVERGED)
-    # each problem only as long as it needs: the same solutions
-    compact = make_batch_solver(task.problem, SolverConfig(variant="ilqr"), chunk=2)
-    out = compact(X0, U0, task.params, sp)
-    np.testing.assert_allclose(out.U, batch.U, atol=1e-9)
-    np.testing.assert_allclose(out.cost, batch.cost, rtol=1e-12)
-    assert np.all(np.asarray(out.status) == CONVERGED)
-    assert np.abs(np.asarray(out.iterations) - np.asarray(batch.iterations)).max() <= 1
+    assert len(set(np.asarray(batch.iterations).tolist())) > 2  # regroups happen
+    # each problem only as long as it needs (regrouped when the batch can
+    # shrink, 5 -> 4 -> 2 -> 1 with padding copies, or every 2 iterations):
+    # the same solutions
+    for chunk in (None, 2):
+        compact = make_batch_solver(task.problem, SolverConfig("ilqr"), chunk=chunk)
+        out = compact(X0, U0, task.params, sp)
+        np.testing.assert_allclose(out.U, batch.U, atol=1e-9)
+        np.testing.assert_allclose(out.cost, batch.cost, rtol=1e-12)
+        assert np.all(np.asarray(out.status) == CONVERGED)
+        its = np.asarray(out.iterations) - np.asarray(batch.iterations)
+        assert np.abs(its).max() <= 1
 
 
 def test_mpc_warm_start_drives_the_unicycle_home():
@@ -459,6 +467,45 @@ def test_newton_weight_zero_is_the_gauss_newton_pass_and_one_the_full_one():
         np.testing.assert_allclose(a.K, b.K, rtol=1e-12, atol=1e-14)
         np.testing.assert_allclose(a.Vxx, b.Vxx, rtol=1e-12, atol=1e-14)
         assert not np.allclose(bwd(*args, full).K, b.K, atol=1e-6)
+
+
+def test_vmapped_line_search_trial_runs_batch_last_and_equals_each_problem():
+    """Under vmap a line-search trial (closed-loop rollout and its cost) runs
+    once with the batch axis last; with clipped controls, per-problem step
+    sizes and a nested vmap over step sizes (the parallel line search) it must
+    give each problem's own rollout and cost."""
+    from pijax.trajopt.solver import _forward, _trial
+
+    task = pendulum(horizon=30)
+    p, params = task.problem, task.params
+    lower, upper = p.bounds(jnp.float64)
+    rng = np.random.default_rng(5)
+    U = jnp.asarray(rng.normal(0.0, 3.0, (4, 30, 1)))  # beyond the +-2 Nm box
+    x0 = jnp.asarray(rng.uniform(-1, 1, (4, 2)))
+    X = jax.vmap(lambda x, u: rollout(p, x, u, params))(x0, U)
+    k = jnp.asarray(rng.normal(0.0, 1.0, (4, 30, 1)))
+    K = jnp.asarray(rng.normal(0.0, 1.0, (4, 30, 1, 2)))
+    alphas = jnp.asarray([1.0, 0.5, 0.25, 0.1])
+
+    def trial(X, U, k, K, alpha):
+        return _trial(p, X, U, k, K, alpha, params, lower, upper, True)
+
+    per_alpha = jax.jit(jax.vmap(trial))(X, U, k, K, alphas)
+    nested = jax.jit(
+        jax.vmap(jax.vmap(trial, in_axes=(None, None, None, None, 0)),
+                 in_axes=(0, 0, 0, 0, None))
+    )(X, U, k, K, alphas)  # fmt: skip
+    for i in range(4):
+        for j, out in ((i, per_alpha), (None, nested)):
+            for a in range(4) if j is None else (i,):
+                Xn, Un = _forward(p, X[i], U[i], k[i], K[i], alphas[a], params,
+                                  lower, upper, True)  # fmt: skip
+                J = trajectory_cost(p, Xn, Un, params)
+                got = [o[i] if j is not None else o[i, a] for o in out]
+                assert np.all(np.abs(np.asarray(got[1])) <= 2.0 + 1e-12)
+                np.testing.assert_allclose(got[0], Xn, rtol=1e-12, atol=1e-12)
+                np.testing.assert_allclose(got[1], Un, rtol=1e-12, atol=1e-12)
+                np.testing.assert_allclose(got[2], J, rtol=1e-12)
 
 
 def test_vmapped_backward_pass_runs_batch_last_and_equals_each_problem():

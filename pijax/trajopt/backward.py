@@ -39,7 +39,16 @@ import jax.numpy as jnp
 
 from pijax.trajopt.boxqp import box_qp
 from pijax.trajopt.derivatives import Expansion, Linearization
-from pijax.trajopt.linalg import UNROLL_MAX, chol_solve, eye, mm, mv, quad, tr
+from pijax.trajopt.linalg import (
+    UNROLL_MAX,
+    batch_last,
+    chol_solve,
+    eye,
+    mm,
+    mv,
+    quad,
+    tr,
+)
 
 
 class BackwardResult(NamedTuple):
@@ -149,7 +158,8 @@ def backward_pass(
             can mix both without running two passes).
 
     Under ``jax.vmap`` the pass without box-QP, eigenvalue fix and noise terms
-    (iLQR, DDP) runs with the batch axis moved last (:func:`_batch_last`).
+    (iLQR, DDP) runs with the batch axis moved last
+    (:func:`~pijax.trajopt.linalg.batch_last`).
     """
     mu = jnp.asarray(mu, lin.hx.dtype)
     newton = jnp.asarray(newton, lin.hx.dtype)
@@ -164,36 +174,7 @@ def backward_pass(
 
     if eig_fix or use_boxqp or noise or m > UNROLL_MAX:
         return run(lin, U, k_warm, mu, newton)
-    return _batch_last(run)(lin, U, k_warm, mu, newton)
-
-
-def _batch_last(run):
-    """``run`` whose ``vmap`` moves the batch axis of every argument last and
-    runs ``run`` once on those arrays (then moves it back to the front).
-
-    With the batch axis leading, the ``[n, n]`` products of each time step
-    become strided reductions over the batch; with it last (contiguous) they
-    are element-wise loops over it (mv, mm, tr, eye and the unrolled Cholesky
-    of :mod:`~pijax.trajopt.linalg` take trailing batch axes).
-    """
-    fn = jax.custom_batching.custom_vmap(run)
-
-    @fn.def_vmap
-    def rule(axis_size, in_batched, *args):
-        def last(a, batched):
-            a = a if batched else jnp.broadcast_to(a, (axis_size,) + a.shape)
-            return jnp.moveaxis(a, 0, -1)
-
-        lin, U, k_warm = (
-            jax.tree.map(last, a, b)
-            for a, b in zip(args[:3], in_batched[:3], strict=True)
-        )
-        mu, newton = args[3:]  # [] or [B]: both broadcast against [..., B]
-        out = run(lin, U, k_warm, mu, newton)
-        out = jax.tree.map(lambda a: jnp.moveaxis(a, -1, 0), out)
-        return out, jax.tree.map(lambda _: True, out)
-
-    return fn
+    return batch_last(run)(lin, U, k_warm, mu, newton)
 
 
 def _pass(

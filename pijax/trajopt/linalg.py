@@ -19,7 +19,36 @@ UNROLL_MAX = 8
 
 
 # mv, mm, tr and eye also take trailing batch axes (``A: [a, b, *batch]``):
-# the backward pass runs on them with the batch axis last (backward.py).
+# the backward pass and the line-search trial run on them with the batch axis
+# last (backward.py, solver.py).
+
+
+def batch_last(fn, fn_last=None):
+    """``fn`` whose ``vmap`` runs ``fn_last`` (default ``fn``) once on the
+    arguments with their batch axis moved last (unbatched ones broadcast),
+    then moves the batch axis of every output back to the front.
+
+    With the batch axis leading, the ``[n, n]`` products of each time step
+    become strided reductions over the batch and each step's state is a
+    ``[B, n]`` slice; with it last (contiguous) they are element-wise loops
+    over it (``mv``, ``mm``, ``tr``, ``eye`` and :func:`chol_solve` take
+    trailing batch axes). ``fn_last`` sees arrays ``[..., B]``; every output
+    it returns must carry the batch axis last.
+    """
+    fn_last = fn if fn_last is None else fn_last
+    wrapped = jax.custom_batching.custom_vmap(fn)
+
+    @wrapped.def_vmap
+    def rule(axis_size, in_batched, *args):
+        def last(a, batched):
+            a = a if batched else jnp.broadcast_to(a, (axis_size,) + jnp.shape(a))
+            return jnp.moveaxis(a, 0, -1)
+
+        args = jax.tree.map(last, args, tuple(in_batched))
+        out = jax.tree.map(lambda a: jnp.moveaxis(a, -1, 0), fn_last(*args))
+        return out, jax.tree.map(lambda _: True, out)
+
+    return wrapped
 
 
 def mv(A, x):

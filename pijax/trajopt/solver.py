@@ -54,11 +54,12 @@ from pijax.trajopt.derivatives import (
     check_provider,
     linearize,
 )
-from pijax.trajopt.linalg import mv
+from pijax.trajopt.linalg import batch_last, mv
 from pijax.trajopt.problem import (
     Problem,
     noise_columns,
     rollout,
+    running_cost,
     step,
     trajectory_cost,
 )
@@ -330,18 +331,68 @@ def _noise_cost(problem: Problem, X, U, Vxx, params, expansion: Expansion):
 
 def _forward(problem: Problem, X, U, k, K, alpha, params, lower, upper, clip, unroll=1):
     """Closed-loop rollout ``u = U + alpha k + K (x - X)`` (thesis Table 8.1)."""
+    return _rollout_feedback(
+        problem, X, U, k, K, alpha, params, lower, upper, clip, unroll, lanes=False
+    )
+
+
+def _rollout_feedback(
+    problem, X, U, k, K, alpha, params, lower, upper, clip, unroll, lanes
+):
+    """:func:`_forward`; with ``lanes`` every array carries a trailing batch
+    axis (``X: [T+1, n, B]``, ``params`` leaves ``[..., B]``) and the step runs
+    vmapped over it."""
+
+    def stepper(x, u, t):
+        if not lanes:
+            return step(problem, x, u, t, params)
+        f = jax.vmap(lambda x, u, p: step(problem, x, u, t, p), in_axes=-1, out_axes=-1)
+        return f(x, u, params)
 
     def body(x, inp):
         t, xb, ub, kt, Kt = inp
         u = ub + alpha * kt + mv(Kt, x - xb)
         if clip:
             u = jnp.clip(u, lower, upper)
-        x_next = step(problem, x, u, t, params)
+        x_next = stepper(x, u, t)
         return x_next, (x_next, u)
 
     ts = jnp.arange(U.shape[0])
     _, (Xn, Un) = jax.lax.scan(body, X[0], (ts, X[:-1], U, k, K), unroll=unroll)
     return jnp.concatenate([X[:1], Xn], axis=0), Un
+
+
+def _trial(problem: Problem, X, U, k, K, alpha, params, lower, upper, clip, unroll=1):
+    """One line-search trial: :func:`_forward` and the deterministic cost of
+    its trajectory, ``(X, U, J)``. Under ``vmap`` it runs once with the batch
+    axis last (:func:`~pijax.trajopt.linalg.batch_last`; measured on the
+    batched unicycle: 0.40 against 0.69 ms a trial for 100 problems).
+    """
+
+    def plain(X, U, k, K, alpha, params, lower, upper):
+        Xn, Un = _forward(
+            problem, X, U, k, K, alpha, params, lower, upper, clip, unroll
+        )
+        return Xn, Un, trajectory_cost(problem, Xn, Un, params)
+
+    def lanes(X, U, k, K, alpha, params, lower, upper):
+        Xn, Un = _rollout_feedback(
+            problem, X, U, k, K, alpha, params, lower, upper, clip, unroll, lanes=True
+        )
+        ts = jnp.arange(U.shape[0])
+
+        def run(x, u, t, p):
+            return running_cost(problem, x, u, t, p)
+
+        per_step = jax.vmap(
+            jax.vmap(run, in_axes=(-1, -1, None, -1)), in_axes=(0, 0, 0, None)
+        )(Xn[:-1], Un, ts, params)
+        end = jax.vmap(lambda x, p: problem.terminal_cost(x, p), in_axes=-1)(
+            Xn[-1], params
+        )
+        return Xn, Un, jnp.sum(per_step, axis=0) + end
+
+    return batch_last(plain, lanes)(X, U, k, K, alpha, params, lower, upper)
 
 
 def _max_feasible_step(U, k, lower, upper):
@@ -441,9 +492,10 @@ def _machinery(
     # per attempt, not both models every time.
     second_order = expansion.dynamics_order > 1 or expansion.noise_order > 1
 
-    def regularised_backward(lin, U, mu, delta, k_warm):
-        """Backward pass, raising ``mu`` until every ``Q_uu + mu I`` is PD
-        (at each ``mu`` the full model first, then its Gauss-Newton model)."""
+    def regularised_backward(attempt, mu, delta):
+        """``attempt(mu, newton)`` (a backward pass), raising ``mu`` until every
+        ``Q_uu + mu I`` is PD (at each ``mu`` the full model first, then its
+        Gauss-Newton model)."""
         one = jnp.ones((), dtype)
 
         def again(c):  # the Gauss-Newton model is tried at every mu tried
@@ -457,11 +509,16 @@ def _machinery(
             mu = jnp.where(raise_mu, mu_u, mu)
             delta = jnp.where(raise_mu, delta_u, delta)
             w = (1 - w) if second_order else w
-            return mu, delta, w, backward(lin, U, mu, k_warm, w)
+            return mu, delta, w, attempt(mu, w)
 
-        c0 = (mu, delta, one, backward(lin, U, mu, k_warm, one))
+        c0 = (mu, delta, one, attempt(mu, one))
         mu, delta, _, bwd = jax.lax.while_loop(again, retry, c0)
         return mu, delta, bwd
+
+    def attempts(s: _State):
+        """The backward pass at ``(s.X, s.U)`` as ``attempt(mu, newton)``."""
+        lin = lin_of(s.X, s.U) if lean else s.lin
+        return lambda mu, w: backward(lin, s.U, mu, warm(s), w)
 
     def warm(s: _State):  # the box-QP's warm start (unused without the box-QP)
         return s.k if carry_k else jnp.zeros_like(s.U)
@@ -492,8 +549,7 @@ def _machinery(
         )
 
     def body(s: _State) -> _State:
-        lin_s = lin_of(s.X, s.U) if lean else s.lin
-        mu, delta, bwd = regularised_backward(lin_s, s.U, s.mu, s.delta, warm(s))
+        mu, delta, bwd = regularised_backward(attempts(s), s.mu, s.delta)
         if carry_S:
             # Re-base the current expected cost on the new S (eq. 8.7, last line).
             S = jnp.where(bwd.ok, bwd.Vxx, s.S)
@@ -524,7 +580,7 @@ def _machinery(
             alphas = sp.alphas * gamma
 
             def trial(alpha):
-                Xn, Un = _forward(
+                Xn, Un, J = _trial(
                     problem,
                     s.X,
                     s.U,
@@ -537,7 +593,6 @@ def _machinery(
                     clip,
                     config.unroll,
                 )
-                J = trajectory_cost(problem, Xn, Un, params)
                 J = J + _noise_cost(problem, Xn, Un, bwd.Vxx, params, expansion)
                 return Xn, Un, J
 
@@ -630,9 +685,7 @@ def _machinery(
     def finish(s: _State) -> TrajOptResult:
         k, K, Vxx = s.k, s.K, s.S
         if not carry_K:  # the last iteration's backward pass, recomputed
-            _, _, bwd = regularised_backward(
-                lin_of(s.X, s.U), s.U, s.mu, s.delta, warm(s)
-            )
+            _, _, bwd = regularised_backward(attempts(s), s.mu, s.delta)
             k, K = bwd.k, bwd.K
             Vxx = s.S if carry_S else bwd.Vxx
         return TrajOptResult(
@@ -682,18 +735,21 @@ def make_solver(problem: Problem, config: SolverConfig) -> Callable:
     return run
 
 
-def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int = 8):
+def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int | None = None):
     """Solve a batch of start states, each problem only as long as it needs.
 
     ``vmap`` of a ``while_loop`` runs every problem until the slowest one is
-    done. Here the vmapped loop advances all unfinished problems by at most
-    ``chunk`` iterations, then the unfinished ones are gathered into the next,
-    smaller batch (the next power of 2, padded with copies; one compilation
-    per size: a batch's cost per iteration grows about linearly with its size
-    plus a fixed part, so powers of 2 waste at most half a batch, measured
-    16 % faster than powers of 4 on the unicycle benchmark). The results
-    equal ``vmap(solve)``'s up to rounding (XLA's code differs with the batch
-    size), so an iteration count can differ by one
+    done. Here the vmapped loop advances all unfinished problems until so many
+    have finished that the rest fit the next smaller batch size (or for at
+    most ``chunk`` iterations, when given); then the unfinished ones are
+    gathered into that batch. The sizes are powers of 2 (and ``N`` itself),
+    padded with copies: one compilation per size; a batch's cost per
+    iteration grows about linearly with its size plus a fixed part (measured
+    on the unicycle benchmark: powers of 2 16 % faster than powers of 4;
+    regrouping exactly when the batch can halve 23 % faster for ``ilqr`` and
+    15 % for ``ddp`` than every 8 iterations; sizes also at 3 times powers of
+    2 no faster). The results equal ``vmap(solve)``'s up to rounding (XLA's
+    code differs with the batch size), so an iteration count can differ by one
     where a certificate number sits at its tolerance.
 
     Returns:
@@ -701,7 +757,9 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int = 8):
         axis ``N``), a Python function around jitted pieces.
     """
     make_solver(problem, config)  # validates
-    _check_int("chunk", chunk, 1)
+    if chunk is not None:
+        _check_int("chunk", chunk, 1)
+    cap = config.max_iterations + 1 if chunk is None else chunk
 
     def pieces(params, sp, dtype):
         return _machinery(problem, config, params, sp, dtype, lean_gains=True)
@@ -711,20 +769,33 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int = 8):
         return jax.vmap(lambda x0: pieces(params, sp, X0.dtype)[0](x0, U0))(X0)
 
     @jax.jit
-    def advance(states, idx, params, sp):
+    def advance(states, idx, n_real, params, sp):
         sub = jax.tree.map(lambda a: a[idx], states)
         _, body, _ = pieces(params, sp, states.X.dtype)
+        size = idx.shape[0]  # regroup once the unfinished fit the next size down
+        smaller = (1 << (size - 1).bit_length()) // 2  # 100 -> 64, 64 -> 32, 1 -> 0
+        real = jnp.arange(idx.shape[0]) < n_real  # the rest are padding copies
 
         def guarded(s):  # finished problems stay as they are
             return jax.tree.map(lambda a, b: jnp.where(s.done, a, b), s, body(s))
 
         def again(c):
-            return jnp.any(~c[0].done) & (c[1] < chunk)
+            left = jnp.sum(real & ~c[0].done)
+            return (left > smaller) & (c[1] < cap)
 
         def step(c):
             return jax.vmap(guarded)(c[0]), c[1] + 1
 
-        sub, _ = jax.lax.while_loop(again, step, (sub, 0))
+        if size == 1:  # the last problem alone: the unbatched loop (no selects)
+            one = jax.tree.map(lambda a: a[0], sub)
+            one, _ = jax.lax.while_loop(
+                lambda c: ~c[0].done & (c[1] < cap),
+                lambda c: (body(c[0]), c[1] + 1),
+                (one, 0),
+            )
+            sub = jax.tree.map(lambda a: a[None], one)
+        else:
+            sub, _ = jax.lax.while_loop(again, step, (sub, 0))
         return jax.tree.map(lambda a, b: a.at[idx].set(b), states, sub)
 
     @jax.jit
@@ -740,6 +811,6 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int = 8):
                 return finish(states, params, sp)
             size = min(n, 1 << int(active.size - 1).bit_length())
             idx = jnp.asarray(np.resize(active, size))
-            states = advance(states, idx, params, sp)
+            states = advance(states, idx, active.size, params, sp)
 
     return run
