@@ -290,6 +290,34 @@ def test_vmap_over_start_states_matches_single_solves():
         assert np.abs(its).max() <= 1
 
 
+def test_batched_ddp_regularisation_matches_single_solves():
+    """DDP far from the optimum needs its Gauss-Newton fallback and larger mu;
+    in a batch the regularisation loop runs once for all problems (one model
+    per attempt): each problem must still follow its own solve exactly."""
+    task = unicycle(horizon=30)
+    p, params = task.problem, task.params
+    X0 = jnp.array(
+        [[-1.0, -1.0, 1.0], [0.8, -0.6, 2.0], [0.3, 0.9, -1.5], [0.0, 0.5, 3.0]]
+    )
+    U0, sp = jnp.zeros((30, 2)), solver_params()
+    # the precondition: the full model at the start is not positive definite
+    inf = jnp.full(2, jnp.inf)
+    lin = linearize(p, rollout(p, X0[0], U0, params), U0, params, Expansion(2, 0))
+    first = backward_pass(lin, U0, sp.mu_init, 0.0, -inf, inf, U0, Expansion(2, 0))
+    assert not bool(first.ok)
+    solver = make_solver(p, SolverConfig("ddp"))
+    batch = jax.vmap(solver, in_axes=(0, None, None, None))(X0, U0, params, sp)
+    compact = make_batch_solver(p, SolverConfig("ddp"))(X0, U0, params, sp)
+    for i in range(4):
+        single = solver(X0[i], U0, params, sp)
+        assert int(single.status) == CONVERGED
+        for out in (batch, compact):
+            assert int(out.iterations[i]) == int(single.iterations)
+            assert float(out.mu[i]) == pytest.approx(float(single.mu), rel=1e-12)
+            np.testing.assert_allclose(out.U[i], single.U, atol=1e-9)
+            np.testing.assert_allclose(out.cost[i], single.cost, rtol=1e-12)
+
+
 def test_mpc_warm_start_drives_the_unicycle_home():
     task = unicycle(horizon=20)
     mpc = make_mpc(task.problem, SolverConfig(variant="ilqr", max_iterations=20), 15)

@@ -154,8 +154,9 @@ def backward_pass(
         use_boxqp: solve the box-QP for ``k`` (bounded problems).
         unroll: ``lax.scan`` unroll factor (fewer loop trips on CPU).
         newton: weight ``[]`` of the second-order terms (1: the expansion's
-            own; 0: its Gauss-Newton model in the same trace, so that a batch
-            can mix both without running two passes).
+            own; 0: its Gauss-Newton model in the same trace, per problem
+            under vmap). The solver instead runs the Gauss-Newton model as
+            its own pass (the first-order expansion), which costs less.
 
     Under ``jax.vmap`` the pass without box-QP, eigenvalue fix and noise terms
     (iLQR, DDP) runs with the batch axis moved last

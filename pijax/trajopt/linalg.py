@@ -23,10 +23,32 @@ UNROLL_MAX = 8
 # last (backward.py, solver.py).
 
 
+def batch_rule(fn, fn_batched, last: bool = False):
+    """``fn`` whose ``vmap`` runs ``fn_batched`` once on the whole batch: the
+    arguments with their batch axis leading (``last=False``) or moved last
+    (unbatched ones broadcast); ``fn_batched`` returns every output with the
+    batch axis in the same place, and the leading axis is restored.
+    """
+    wrapped = jax.custom_batching.custom_vmap(fn)
+
+    @wrapped.def_vmap
+    def rule(axis_size, in_batched, *args):
+        def place(a, batched):
+            a = a if batched else jnp.broadcast_to(a, (axis_size,) + jnp.shape(a))
+            return jnp.moveaxis(a, 0, -1) if last else a
+
+        args = jax.tree.map(place, args, tuple(in_batched))
+        out = fn_batched(*args)
+        if last:
+            out = jax.tree.map(lambda a: jnp.moveaxis(a, -1, 0), out)
+        return out, jax.tree.map(lambda _: True, out)
+
+    return wrapped
+
+
 def batch_last(fn, fn_last=None):
     """``fn`` whose ``vmap`` runs ``fn_last`` (default ``fn``) once on the
-    arguments with their batch axis moved last (unbatched ones broadcast),
-    then moves the batch axis of every output back to the front.
+    arguments with their batch axis moved last (:func:`batch_rule`).
 
     With the batch axis leading, the ``[n, n]`` products of each time step
     become strided reductions over the batch and each step's state is a
@@ -35,20 +57,7 @@ def batch_last(fn, fn_last=None):
     trailing batch axes). ``fn_last`` sees arrays ``[..., B]``; every output
     it returns must carry the batch axis last.
     """
-    fn_last = fn if fn_last is None else fn_last
-    wrapped = jax.custom_batching.custom_vmap(fn)
-
-    @wrapped.def_vmap
-    def rule(axis_size, in_batched, *args):
-        def last(a, batched):
-            a = a if batched else jnp.broadcast_to(a, (axis_size,) + jnp.shape(a))
-            return jnp.moveaxis(a, 0, -1)
-
-        args = jax.tree.map(last, args, tuple(in_batched))
-        out = jax.tree.map(lambda a: jnp.moveaxis(a, -1, 0), fn_last(*args))
-        return out, jax.tree.map(lambda _: True, out)
-
-    return wrapped
+    return batch_rule(fn, fn if fn_last is None else fn_last, last=True)
 
 
 def mv(A, x):

@@ -54,7 +54,7 @@ from pijax.trajopt.derivatives import (
     check_provider,
     linearize,
 )
-from pijax.trajopt.linalg import batch_last, mv
+from pijax.trajopt.linalg import batch_last, batch_rule, mv
 from pijax.trajopt.problem import (
     Problem,
     noise_columns,
@@ -466,59 +466,91 @@ def _machinery(
             problem, X, U, params, expansion, config.derivatives, config.mjx_batch_size
         )
 
-    def backward(lin, U, mu, k_warm, newton):
-        return backward_pass(
-            lin,
-            U,
-            mu,
-            sp.eig_lambda,
-            lower,
-            upper,
-            k_warm,
-            expansion,
-            eig_fix=config.eig_fix,
-            use_boxqp=use_boxqp,
-            boxqp_iterations=config.boxqp_iterations,
-            unroll=config.unroll,
-            newton=newton,
-        )
-
     # Safeguard of the second-order variants: where the full expansion has no
     # positive-definite H at this mu (far from the optimum the dynamics'
     # curvature times a large V_x makes the local model unbounded below), the
     # iteration takes the Gauss-Newton model (the second-order terms dropped:
-    # iLQR's, or iLQG's for sddp) before mu is raised. The model is a weight in
-    # one trace (``newton``), so under ``vmap`` a batch runs one backward pass
-    # per attempt, not both models every time.
+    # iLQR's, or iLQG's for sddp) before mu is raised.
     second_order = expansion.dynamics_order > 1 or expansion.noise_order > 1
+    gauss_newton = Expansion(1, min(expansion.noise_order, 1))
 
-    def regularised_backward(attempt, mu, delta):
-        """``attempt(mu, newton)`` (a backward pass), raising ``mu`` until every
-        ``Q_uu + mu I`` is PD (at each ``mu`` the full model first, then its
-        Gauss-Newton model)."""
-        one = jnp.ones((), dtype)
+    def backward(lin, U, mu, k_warm, q: SolverParams, gn=False):
+        return backward_pass(
+            lin,
+            U,
+            mu,
+            q.eig_lambda,
+            lower,
+            upper,
+            k_warm,
+            gauss_newton if gn else expansion,
+            eig_fix=config.eig_fix,
+            use_boxqp=use_boxqp,
+            boxqp_iterations=config.boxqp_iterations,
+            unroll=config.unroll,
+        )
 
-        def again(c):  # the Gauss-Newton model is tried at every mu tried
-            gn_left = (c[2] == 1) if second_order else jnp.zeros((), bool)
-            return ~c[3].ok & ((c[0] <= sp.mu_max) | gn_left)
+    def retries(full, gn, mu, delta, q: SolverParams, batched=False):
+        """Backward passes ``full(mu)`` (then ``gn(mu)``, the Gauss-Newton
+        model, for second-order variants), raising ``mu`` until every
+        ``Q_uu + mu I`` is PD: for one problem (``mu: []``) or a batch
+        (``mu: [B]``, passes of the whole batch). The sequence of attempts is
+        the same for every problem (full at mu, Gauss-Newton at mu, full at
+        the raised mu, ...), so all problems still searching are at the same
+        attempt: ``phase`` is one number, and each attempt is one pass of one
+        model (the Gauss-Newton one without the second-order terms)."""
+
+        def todo(mu, phase, bwd):  # the Gauss-Newton model is tried at every mu
+            gn_left = (phase == 0) if second_order else jnp.zeros((), bool)
+            return ~bwd.ok & ((mu <= q.mu_max) | gn_left)
+
+        def again(c):
+            return jnp.any(todo(c[0], c[2], c[3]))
 
         def retry(c):
-            mu, delta, w, _ = c
-            raise_mu = (w == 0) if second_order else jnp.ones((), bool)
-            mu_u, delta_u = _mu_up(mu, delta, sp)
-            mu = jnp.where(raise_mu, mu_u, mu)
-            delta = jnp.where(raise_mu, delta_u, delta)
-            w = (1 - w) if second_order else w
-            return mu, delta, w, attempt(mu, w)
+            mu, delta, phase, bwd = c
+            redo = todo(mu, phase, bwd)
+            to_gn = (phase == 0) if second_order else jnp.zeros((), bool)
+            mu_u, delta_u = _mu_up(mu, delta, q)
+            up = redo & ~to_gn
+            mu = jnp.where(up, mu_u, mu)
+            delta = jnp.where(up, delta_u, delta)
+            new = jax.lax.cond(to_gn, gn, full, mu) if second_order else full(mu)
 
-        c0 = (mu, delta, one, attempt(mu, one))
+            def keep(a, b):
+                return jnp.where(
+                    redo.reshape(redo.shape + (1,) * (a.ndim - redo.ndim)), a, b
+                )
+
+            bwd = jax.tree.map(keep, new, bwd) if batched else new
+            return mu, delta, (1 - phase) if second_order else phase, bwd
+
+        c0 = (mu, delta, jnp.zeros((), jnp.int32), full(mu))
         mu, delta, _, bwd = jax.lax.while_loop(again, retry, c0)
         return mu, delta, bwd
 
+    def one(lin, U, mu, delta, k_warm, q):
+        def model(gn):
+            return lambda mu: backward(lin, U, mu, k_warm, q, gn)
+
+        return retries(model(False), model(True), mu, delta, q)
+
+    def batch(lin, U, mu, delta, k_warm, q):  # leading batch axis (q too)
+        def model(gn):
+            per = jax.vmap(lambda *a: backward(*a, gn))
+            return lambda mu: per(lin, U, mu, k_warm, q)
+
+        return retries(model(False), model(True), mu, delta, q, batched=True)
+
+    # Under vmap the loop runs once for the batch (batch_rule), not per problem
+    # with both models' selects. (A custom_vmap function closes over no
+    # tracer: the solver's numbers are an argument.)
+    regularised = batch_rule(one, batch) if second_order else one
+
     def attempts(s: _State):
-        """The backward pass at ``(s.X, s.U)`` as ``attempt(mu, newton)``."""
+        """The backward pass at ``(s.X, s.U)``: ``(mu, delta, BackwardResult)``."""
         lin = lin_of(s.X, s.U) if lean else s.lin
-        return lambda mu, w: backward(lin, s.U, mu, warm(s), w)
+        return regularised(lin, s.U, s.mu, s.delta, warm(s), sp)
 
     def warm(s: _State):  # the box-QP's warm start (unused without the box-QP)
         return s.k if carry_k else jnp.zeros_like(s.U)
@@ -549,7 +581,7 @@ def _machinery(
         )
 
     def body(s: _State) -> _State:
-        mu, delta, bwd = regularised_backward(attempts(s), s.mu, s.delta)
+        mu, delta, bwd = attempts(s)
         if carry_S:
             # Re-base the current expected cost on the new S (eq. 8.7, last line).
             S = jnp.where(bwd.ok, bwd.Vxx, s.S)
@@ -685,7 +717,7 @@ def _machinery(
     def finish(s: _State) -> TrajOptResult:
         k, K, Vxx = s.k, s.K, s.S
         if not carry_K:  # the last iteration's backward pass, recomputed
-            _, _, bwd = regularised_backward(attempts(s), s.mu, s.delta)
+            _, _, bwd = attempts(s)
             k, K = bwd.k, bwd.K
             Vxx = s.S if carry_S else bwd.Vxx
         return TrajOptResult(
