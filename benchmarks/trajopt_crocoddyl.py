@@ -206,11 +206,16 @@ def main(argv=None) -> int:
     croc_it, croc_cost = ref.iter, ref.cost
     croc_costs = np.array([c.solve().cost for c in crocs])
     croc_its = np.array([c.solve().iter for c in crocs])
+    # where crocoddyl's stop (expected improvement < 1e-9) leaves the gradient:
+    # max |Q_u| of its last backward pass, against pijax's certificate
+    croc_grad = np.array([max(np.abs(q).max() for q in c.solver.Qu) for c in crocs])
     print(
         f"crocoddyl DDP: {croc_it} iterations from x0 = {X0[0]}, cost "
         f"{croc_cost:.10f}; {args.problems} problems: iterations median "
         f"{int(np.median(croc_its))} max {int(croc_its.max())} total "
-        f"{int(croc_its.sum())}"
+        f"{int(croc_its.sum())}; it stops at max |Q_u| {croc_grad.min():.1e} to "
+        f"{croc_grad.max():.1e} (median {np.median(croc_grad):.1e}): above pijax's "
+        f"tol_grad {float(sp.tol_grad):.0e} on {int(np.sum(croc_grad > sp.tol_grad))}"
     )
 
     ok, summary = True, {}
@@ -269,7 +274,7 @@ def main(argv=None) -> int:
             f"pijax {variant}: {int(one.iterations)} iterations from x0 "
             f"({STATUS_NAMES[int(one.status)]}), cost {float(one.cost):.10f}; "
             f"{args.problems} problems: iterations median {int(np.median(it))} "
-            f"max {int(it.max())}, statuses {statuses}"
+            f"max {int(it.max())} total {int(it.sum())}, statuses {statuses}"
         )
         print(
             f"  cost agrees (rel. {RTOL:g}) with crocoddyl on "

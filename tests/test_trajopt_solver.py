@@ -497,6 +497,57 @@ def test_newton_weight_zero_is_the_gauss_newton_pass_and_one_the_full_one():
         assert not np.allclose(bwd(*args, full).K, b.K, atol=1e-6)
 
 
+def test_backward_pass_stops_at_the_failure_and_otherwise_equals_the_scan():
+    """The backward pass (unroll 1) is a loop that ends where Q_uu + mu I
+    fails: a successful pass equals the plain scan (unroll 2) bitwise in k, K,
+    V and Q_u; a failed one is flagged by both, keeps the steps it reached
+    equal, and leaves the steps after the failure NaN (a DDP model far from the
+    optimum, batched too)."""
+    task = unicycle(horizon=40)
+    p, params = task.problem, task.params
+    inf = jnp.full(2, jnp.inf)
+    rng = np.random.default_rng(1)
+    U = jnp.asarray(rng.normal(0.0, 0.3, (3, 40, 2)))
+    X = jax.vmap(lambda u: rollout(p, jnp.asarray(task.x0), u, params))(U)
+    names = ("k", "K", "Vx", "Vxx", "Qu", "dV")
+    for expansion, mu, ok in (
+        (Expansion(1, 0), 0.0, True),
+        (Expansion(2, 0), 0.0, False),
+    ):
+
+        def bwd(X, U, unroll, expansion=expansion, mu=mu):
+            lin = linearize(p, X, U, params, expansion)
+            return backward_pass(
+                lin, U, mu, 0.0, -inf, inf, U, expansion, unroll=unroll
+            )
+
+        loop, scan = (
+            jax.jit(lambda X, U: bwd(X, U, 1)),
+            jax.jit(lambda X, U: bwd(X, U, 2)),
+        )
+        batched = jax.jit(jax.vmap(lambda X, U: bwd(X, U, 1)))(X, U)
+        for i in range(3):
+            a, b = loop(X[i], U[i]), scan(X[i], U[i])
+            assert bool(a.ok) == bool(b.ok) == bool(batched.ok[i]) == ok
+            reached = np.isfinite(np.asarray(a.k)).all(axis=1)
+            if ok:
+                assert reached.all()
+                for name in names:
+                    np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+                continue
+            # the last steps reached, then NaN from the failing step down to 0
+            first_bad = int(np.flatnonzero(~reached).max())
+            assert 0 < first_bad < 39 and not reached[: first_bad + 1].any()
+            for name in ("k", "K", "Qu"):
+                got, ref = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+                np.testing.assert_array_equal(
+                    got[first_bad + 1 :], ref[first_bad + 1 :]
+                )
+                assert np.isnan(got[:first_bad]).all()
+                # the batch runs with its axis last: the same to rounding
+                np.testing.assert_allclose(getattr(batched, name)[i], got, rtol=1e-12)
+
+
 def test_vmapped_line_search_trial_runs_batch_last_and_equals_each_problem():
     """Under vmap a line-search trial (closed-loop rollout and its cost) runs
     once with the batch axis last; with clipped controls, per-problem step

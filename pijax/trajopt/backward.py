@@ -152,7 +152,9 @@ def backward_pass(
         expansion: which terms of eq. 2.89 are on.
         eig_fix: apply the thesis's eigenvalue fix to ``Q_uu``.
         use_boxqp: solve the box-QP for ``k`` (bounded problems).
-        unroll: ``lax.scan`` unroll factor (fewer loop trips on CPU).
+        unroll: ``lax.scan`` unroll factor (fewer loop trips on CPU); at 1
+            the pass is a loop that stops where every ``Q_uu + mu I`` has
+            failed (:func:`_reverse_until_failure`).
         newton: weight ``[]`` of the second-order terms (1: the expansion's
             own; 0: its Gauss-Newton model in the same trace, per problem
             under vmap). The solver instead runs the Gauss-Newton model as
@@ -176,6 +178,42 @@ def backward_pass(
     if eig_fix or use_boxqp or noise or m > UNROLL_MAX:
         return run(lin, U, k_warm, mu, newton)
     return batch_last(run)(lin, U, k_warm, mu, newton)
+
+
+def _reverse_until_failure(body, init, xs):
+    """``lax.scan(body, init, xs, reverse=True)`` that stops at the first time
+    step where every problem's ``Q_uu + mu I`` failed (the carry's last
+    element ``ok``): the rest of a failed pass cannot succeed, and far from
+    the optimum DDP's full model fails within the last steps of the horizon
+    (unicycle: median 17 of 100), so a failed attempt costs a fraction of a
+    pass. Outputs of the steps not reached stay NaN."""
+    T = jax.tree.leaves(xs)[0].shape[0]
+    x0 = jax.tree.map(lambda a: a[0], xs)
+    out_shape = jax.eval_shape(lambda c, x: body(c, x)[1], init, x0)
+    outs = jax.tree.map(
+        lambda a: (
+            jnp.full((T,) + a.shape, jnp.nan, a.dtype)
+            if jnp.issubdtype(a.dtype, jnp.floating)
+            else jnp.zeros((T,) + a.shape, a.dtype)
+        ),
+        out_shape,
+    )
+
+    def again(c):
+        t, carry, _ = c
+        return (t >= 0) & jnp.any(carry[-1])
+
+    def step(c):
+        t, carry, outs = c
+        x = jax.tree.map(lambda a: jax.lax.dynamic_index_in_dim(a, t, 0, False), xs)
+        carry, out = body(carry, x)
+        outs = jax.tree.map(
+            lambda o, v: jax.lax.dynamic_update_index_in_dim(o, v, t, 0), outs, out
+        )
+        return t - 1, carry, outs
+
+    _, carry, outs = jax.lax.while_loop(again, step, (T - 1, init, outs))
+    return carry, outs
 
 
 def _pass(
@@ -236,9 +274,14 @@ def _pass(
         jnp.zeros((2,) + batch, lin.hx.dtype),
         jnp.ones(batch, bool),
     )
-    (Vx0, Vxx0, dV, ok), (k, K, Vx, Vxx, free, Qu) = jax.lax.scan(
-        body, init, (per_step, U, k_warm), reverse=True, unroll=unroll
-    )
+    xs = (per_step, U, k_warm)
+    if unroll > 1:
+        (Vx0, Vxx0, dV, ok), outs = jax.lax.scan(
+            body, init, xs, reverse=True, unroll=unroll
+        )
+    else:
+        (Vx0, Vxx0, dV, ok), outs = _reverse_until_failure(body, init, xs)
+    k, K, Vx, Vxx, free, Qu = outs
     if free is None:
         free = jnp.ones_like(Qu, dtype=bool)
     Vx = jnp.concatenate([Vx, lin.hx[None]], axis=0)  # V_0 .. V_T
