@@ -547,8 +547,9 @@ def _machinery(
     # tracer: the solver's numbers are an argument.)
     regularised = batch_rule(one, batch) if second_order else one
 
-    def attempts(s: _State):
-        """The backward pass at ``(s.X, s.U)``: ``(mu, delta, BackwardResult)``."""
+    def regularised_pass(s: _State):
+        """The regularised backward pass at ``(s.X, s.U)``: ``(mu, delta,
+        BackwardResult)``."""
         lin = lin_of(s.X, s.U) if lean else s.lin
         return regularised(lin, s.U, s.mu, s.delta, warm(s), sp)
 
@@ -581,7 +582,7 @@ def _machinery(
         )
 
     def body(s: _State) -> _State:
-        mu, delta, bwd = attempts(s)
+        mu, delta, bwd = regularised_pass(s)
         if carry_S:
             # Re-base the current expected cost on the new S (eq. 8.7, last line).
             S = jnp.where(bwd.ok, bwd.Vxx, s.S)
@@ -717,7 +718,7 @@ def _machinery(
     def finish(s: _State) -> TrajOptResult:
         k, K, Vxx = s.k, s.K, s.S
         if not carry_K:  # the last iteration's backward pass, recomputed
-            _, _, bwd = attempts(s)
+            _, _, bwd = regularised_pass(s)
             k, K = bwd.k, bwd.K
             Vxx = s.S if carry_S else bwd.Vxx
         return TrajOptResult(
