@@ -318,6 +318,49 @@ def test_batched_ddp_regularisation_matches_single_solves():
             np.testing.assert_allclose(out.cost[i], single.cost, rtol=1e-12)
 
 
+def test_ilqr_raises_mu_across_trips_where_its_model_is_not_convex():
+    """A double-well control cost (l_uu = 3u^2 - 1 < 0 at u = 0): iLQR's first
+    passes fail until mu is raised, one attempt per trip of the solver's loop
+    (not an iteration). At the optimum the search finds no decrease at the
+    raised mu; the certificate is then rechecked at mu = 0 (PD there) instead
+    of ending stalled. The solve must converge to a stationary point (gradient
+    of the rolled-out cost by autodiff), with the iterations in the history,
+    and batched solves must follow each problem's own."""
+    horizon = 15
+    problem = Problem(
+        dynamics=lambda x, u, t, p: x + 0.1 * u,
+        cost=lambda x, u, t, p: (0.5 * x @ x + 0.25 * (u @ u - 1.0) ** 2) / 0.1,
+        terminal_cost=lambda x, p: 5.0 * x @ x,
+        n_state=1,
+        n_control=1,
+        horizon=horizon,
+        dt=0.1,
+        discrete=True,
+    )
+    U0, sp = jnp.zeros((horizon, 1)), solver_params()
+    inf = jnp.full(1, jnp.inf)
+    x0s = jnp.asarray([[0.5], [-0.2], [1.5]])
+    lin = linearize(problem, rollout(problem, x0s[0], U0, {}), U0, {}, Expansion(1, 0))
+    assert not bool(backward_pass(lin, U0, 0.0, 0.0, -inf, inf, U0, Expansion(1, 0)).ok)
+    solver = make_solver(problem, SolverConfig("ilqr", max_iterations=100))
+    batch = make_batch_solver(problem, SolverConfig("ilqr", max_iterations=100))(
+        x0s, U0, {}, sp
+    )
+    for i in range(3):
+        res = solver(x0s[i], U0, {}, sp)
+        assert int(res.status) == CONVERGED
+        its = int(res.iterations)
+        hist = np.asarray(res.cost_history)
+        assert np.isfinite(hist[: its + 1]).all() and np.isnan(hist[its + 1 :]).all()
+
+        def total(U, x0=x0s[i]):
+            return trajectory_cost(problem, rollout(problem, x0, U, {}), U, {})
+
+        assert float(jnp.max(jnp.abs(jax.grad(total)(res.U)))) < 1e-5
+        assert int(batch.iterations[i]) == its
+        np.testing.assert_allclose(batch.U[i], res.U, atol=1e-9)
+
+
 def test_mpc_warm_start_drives_the_unicycle_home():
     task = unicycle(horizon=20)
     mpc = make_mpc(task.problem, SolverConfig(variant="ilqr", max_iterations=20), 15)

@@ -313,6 +313,9 @@ class _State(NamedTuple):
     S: jax.Array  # value Hessians behind the noise term of ``cost``: [T+1, n, n]
     expected: jax.Array
     grad: jax.Array
+    # mu was reset to 0 after a search that found no measurable decrease at a
+    # larger mu (cleared by an accepted step): the certificate's recheck
+    rechecked: jax.Array
 
 
 def _noise_cost(problem: Problem, X, U, Vxx, params, expansion: Expansion):
@@ -544,7 +547,8 @@ def _machinery(
 
     # Under vmap the loop runs once for the batch (batch_rule), not per problem
     # with both models' selects. (A custom_vmap function closes over no
-    # tracer: the solver's numbers are an argument.)
+    # tracer: the solver's numbers are an argument.) The first-order variants
+    # use it only in ``finish``: their iterations take one attempt per trip.
     regularised = batch_rule(one, batch) if second_order else one
 
     def regularised_pass(s: _State):
@@ -579,10 +583,23 @@ def _machinery(
             S=jnp.zeros((T + 1, n, n), dtype) if carry_S else None,
             expected=jnp.full((), jnp.inf, dtype),
             grad=jnp.full((), jnp.inf, dtype),
+            rechecked=jnp.zeros((), bool),
         )
 
     def body(s: _State) -> _State:
-        mu, delta, bwd = regularised_pass(s)
+        if second_order:
+            mu, delta, bwd = regularised_pass(s)
+            retry = jnp.zeros((), bool)
+        else:
+            # One attempt per trip of the solver's loop: a failed pass raises
+            # mu for the next trip (same X, U; not an iteration). The same
+            # sequence of passes as a loop inside the iteration, but no loop
+            # or conditional that copies the pass's outputs in the common case
+            # (measured: 15-20 % of a batched unicycle solve).
+            lin = lin_of(s.X, s.U) if lean else s.lin
+            bwd = backward(lin, s.U, s.mu, warm(s), sp)
+            mu, delta = s.mu, s.delta
+            retry = ~bwd.ok & (s.mu <= sp.mu_max)
         if carry_S:
             # Re-base the current expected cost on the new S (eq. 8.7, last line).
             S = jnp.where(bwd.ok, bwd.Vxx, s.S)
@@ -673,30 +690,38 @@ def _machinery(
             lin = None
         else:
             lin = jax.lax.cond(accept, lin_of, lambda X, U: s.lin, X, U)
+        mu_pass = mu
         mu_d, delta_d = _mu_down(mu, delta, sp)
         mu_u, delta_u = _mu_up(mu, delta, sp)
-        mu = jnp.where(accept, mu_d, jnp.where(failed, mu_u, mu))
-        delta = jnp.where(accept, delta_d, jnp.where(failed, delta_u, delta))
+        mu = jnp.where(accept, mu_d, jnp.where(failed | retry, mu_u, mu))
+        delta = jnp.where(accept, delta_d, jnp.where(failed | retry, delta_u, delta))
         cost = jnp.where(accept, J_new, J_cur)
         it = s.it + can_step.astype(jnp.int32)
         history = s.history.at[it].set(jnp.where(can_step, cost, s.history[it]))
 
         # A failed search with an expected reduction below the precision of
-        # the cost, or with mu past its cap, cannot be helped by more mu.
+        # the cost, or with mu past its cap, cannot be helped by more mu. At a
+        # mu above mu_min the model's reduction is the regularised one, so the
+        # first such search resets mu to 0 instead: the next pass checks the
+        # certificate at minimal regularisation (where the model is PD there),
+        # and only a second one without an accepted step between is stalled.
         unresolvable = failed & (expected_full <= 100 * eps * jnp.abs(J_cur))
-        capped = failed & (mu > sp.mu_max)
-        stuck = unresolvable | capped
+        recheck = unresolvable & (mu_pass > sp.mu_min) & ~s.rechecked
+        capped = failed & (mu > sp.mu_max) & ~recheck
+        stuck = (unresolvable & ~recheck) | capped
+        mu = jnp.where(recheck, 0.0, mu)
+        delta = jnp.where(recheck, 1.0, delta)
         status = jnp.select(
             [
                 certified,
-                ~bwd.ok | (capped & ~any_finite),
+                (~bwd.ok & ~retry) | (capped & ~any_finite),
                 boxed | (stuck & clamp_step & (gamma < 1.0)),
                 stuck,
             ],
             [CONVERGED, DIVERGED, INFEASIBLE_BOX, STALLED],
             MAX_ITERATIONS,
         ).astype(jnp.int32)
-        done = ~can_step | stuck
+        done = (~can_step & ~retry) | stuck
         return _State(
             X=X,
             U=U,
@@ -713,6 +738,7 @@ def _machinery(
             S=S,
             expected=expected_full,
             grad=grad,
+            rechecked=(s.rechecked | recheck) & ~accept,
         )
 
     def finish(s: _State) -> TrajOptResult:
