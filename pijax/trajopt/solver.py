@@ -7,7 +7,10 @@
 One iteration: run the single backward pass (:func:`backward_pass`, eq. 2.89
 with the variant's terms) on the expansion of ``(X, U)``, raising the
 regulariser ``mu`` (Tassa, Erez & Todorov 2012 schedule) and repeating it until
-every ``Q_uu + mu I`` is positive definite; check the stopping rule; then roll
+every ``Q_uu + mu I`` is positive definite (``ilqr`` / ``ilqg``: one attempt
+per trip of the solver's loop, a failed one not counted as an iteration;
+``ddp`` / ``sddp``: inside the iteration, the Gauss-Newton model tried at every
+``mu``); check the stopping rule; then roll
 out ``u = U + alpha k + K (x - X)`` for step sizes from the largest down
 (one after the other, or all at once with ``line_search="parallel"``) and
 accept the largest one that really decreases the cost by at least
@@ -24,7 +27,9 @@ Stopping rule (the status says which rule ended the solve):
 * ``max_iterations``: the iteration cap, without the certificate.
 * ``stalled``: no step decreases the cost any more although the certificate is
   not met (``mu`` beyond ``mu_max``, or an expected reduction below the
-  precision of the cost, ``100 eps |J|``).
+  precision of the cost, ``100 eps |J|``; at ``mu > mu_min`` the latter first
+  resets ``mu`` to 0 once, so that the certificate is checked at minimal
+  regularisation).
 * ``diverged``: a non-finite cost, or no positive-definite ``Q_uu + mu I``
   below ``mu_max``.
 * ``infeasible_box``: ``box="clamp_step"`` only: the thesis's step-size
