@@ -204,11 +204,13 @@ def main(argv=None) -> int:
     crocs = [Croc(croc, x) for x in X0]
     ref = crocs[0].solve()
     croc_it, croc_cost = ref.iter, ref.cost
-    croc_costs = np.array([c.solve().cost for c in crocs])
-    croc_its = np.array([c.solve().iter for c in crocs])
-    # where crocoddyl's stop (expected improvement < 1e-9) leaves the gradient:
-    # max |Q_u| of its last backward pass, against pijax's certificate
-    croc_grad = np.array([max(np.abs(q).max() for q in c.solver.Qu) for c in crocs])
+    # each start solved once: its cost, iterations, and where crocoddyl's stop
+    # (expected improvement < 1e-9) leaves the gradient (max |Q_u| of its last
+    # backward pass, against pijax's certificate)
+    solved = [c.solve() for c in crocs]
+    croc_costs = np.array([s.cost for s in solved])
+    croc_its = np.array([s.iter for s in solved])
+    croc_grad = np.array([max(np.abs(q).max() for q in s.Qu) for s in solved])
     print(
         f"crocoddyl DDP: {croc_it} iterations from x0 = {X0[0]}, cost "
         f"{croc_cost:.10f}; {args.problems} problems: iterations median "

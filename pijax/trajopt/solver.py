@@ -64,7 +64,6 @@ from pijax.trajopt.problem import (
     Problem,
     noise_columns,
     rollout,
-    running_cost,
     step,
     trajectory_cost,
 )
@@ -337,19 +336,16 @@ def _noise_cost(problem: Problem, X, U, Vxx, params, expansion: Expansion):
     return 0.5 * jnp.einsum("tip,tij,tjp->", c, S, c)
 
 
-def _forward(problem: Problem, X, U, k, K, alpha, params, lower, upper, clip, unroll=1):
-    """Closed-loop rollout ``u = U + alpha k + K (x - X)`` (thesis Table 8.1)."""
-    return _rollout_feedback(
-        problem, X, U, k, K, alpha, params, lower, upper, clip, unroll, lanes=False
-    )
+def _forward(
+    problem: Problem, X, U, k, K, alpha, params, lower, upper, clip, unroll=1,
+    lanes=False,
+):  # fmt: skip
+    """Closed-loop rollout ``u = U + alpha k + K (x - X)`` (thesis Table 8.1).
 
-
-def _rollout_feedback(
-    problem, X, U, k, K, alpha, params, lower, upper, clip, unroll, lanes
-):
-    """:func:`_forward`; with ``lanes`` every array carries a trailing batch
-    axis (``X: [T+1, n, B]``, ``params`` leaves ``[..., B]``) and the step runs
-    vmapped over it."""
+    With ``lanes`` every array carries a trailing batch axis
+    (``X: [T+1, n, B]``, ``params`` leaves ``[..., B]``) and the step runs
+    vmapped over it.
+    """
 
     def stepper(x, u, t):
         if not lanes:
@@ -377,30 +373,20 @@ def _trial(problem: Problem, X, U, k, K, alpha, params, lower, upper, clip, unro
     batched unicycle: 0.40 against 0.69 ms a trial for 100 problems).
     """
 
-    def plain(X, U, k, K, alpha, params, lower, upper):
-        Xn, Un = _forward(
-            problem, X, U, k, K, alpha, params, lower, upper, clip, unroll
-        )
-        return Xn, Un, trajectory_cost(problem, Xn, Un, params)
+    def cost(X, U, p):
+        return trajectory_cost(problem, X, U, p)
 
-    def lanes(X, U, k, K, alpha, params, lower, upper):
-        Xn, Un = _rollout_feedback(
-            problem, X, U, k, K, alpha, params, lower, upper, clip, unroll, lanes=True
-        )
-        ts = jnp.arange(U.shape[0])
+    def run(lanes):
+        def trial(X, U, k, K, alpha, params, lower, upper):
+            Xn, Un = _forward(
+                problem, X, U, k, K, alpha, params, lower, upper, clip, unroll, lanes
+            )
+            J = jax.vmap(cost, in_axes=-1) if lanes else cost
+            return Xn, Un, J(Xn, Un, params)
 
-        def run(x, u, t, p):
-            return running_cost(problem, x, u, t, p)
+        return trial
 
-        per_step = jax.vmap(
-            jax.vmap(run, in_axes=(-1, -1, None, -1)), in_axes=(0, 0, 0, None)
-        )(Xn[:-1], Un, ts, params)
-        end = jax.vmap(lambda x, p: problem.terminal_cost(x, p), in_axes=-1)(
-            Xn[-1], params
-        )
-        return Xn, Un, jnp.sum(per_step, axis=0) + end
-
-    return batch_last(plain, lanes)(X, U, k, K, alpha, params, lower, upper)
+    return batch_last(run(False), run(True))(X, U, k, K, alpha, params, lower, upper)
 
 
 def _max_feasible_step(U, k, lower, upper):
@@ -556,11 +542,13 @@ def _machinery(
     # use it only in ``finish``: their iterations take one attempt per trip.
     regularised = batch_rule(one, batch) if second_order else one
 
+    def expansion_at(s: _State):  # recomputed (lean) or carried
+        return lin_of(s.X, s.U) if lean else s.lin
+
     def regularised_pass(s: _State):
         """The regularised backward pass at ``(s.X, s.U)``: ``(mu, delta,
         BackwardResult)``."""
-        lin = lin_of(s.X, s.U) if lean else s.lin
-        return regularised(lin, s.U, s.mu, s.delta, warm(s), sp)
+        return regularised(expansion_at(s), s.U, s.mu, s.delta, warm(s), sp)
 
     def warm(s: _State):  # the box-QP's warm start (unused without the box-QP)
         return s.k if carry_k else jnp.zeros_like(s.U)
@@ -601,8 +589,7 @@ def _machinery(
             # sequence of passes as a loop inside the iteration, but no loop
             # or conditional that copies the pass's outputs in the common case
             # (measured: 15-20 % of a batched unicycle solve).
-            lin = lin_of(s.X, s.U) if lean else s.lin
-            bwd = backward(lin, s.U, s.mu, warm(s), sp)
+            bwd = backward(expansion_at(s), s.U, s.mu, warm(s), sp)
             mu, delta = s.mu, s.delta
             retry = ~bwd.ok & (s.mu <= sp.mu_max)
         if carry_S:
