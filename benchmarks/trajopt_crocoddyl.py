@@ -236,6 +236,9 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(0)
     X0 = np.concatenate([task.x0[None], rng.uniform(-1, 1, (args.problems - 1, 3))])
     Xb = jnp.asarray(X0)
+    # crocoddyl's start is in its problem: pijax's is not indexed in the
+    # timed call (indexing Xb there, a dispatch and a wait, took 0.2 ms)
+    x0 = Xb[0]
     U0 = jnp.zeros((T, 2))
     sp = solver_params()  # the library's defaults
     tight = solver_params(tol_fun=1e-14, tol_grad=1e-10)
@@ -292,7 +295,7 @@ def main(argv=None) -> int:
                 "croc": lambda: crocs[0].solve(),
                 "croc_matched": matched[0].solve_matched,
                 "pijax": lambda f=solver: jax.block_until_ready(
-                    f(Xb[0], U0, task.params, sp)
+                    f(x0, U0, task.params, sp)
                 ),
             },
             4 * args.reps,

@@ -541,11 +541,12 @@ def test_newton_weight_zero_is_the_gauss_newton_pass_and_one_the_full_one():
 
 
 def test_backward_pass_stops_at_the_failure_and_otherwise_equals_the_scan():
-    """The backward pass (unroll 1) is a loop that ends where Q_uu + mu I
-    fails: a successful pass equals the plain scan (unroll 2) bitwise in k, K,
+    """The backward pass is a loop of ``unroll`` steps a trip that ends after
+    the trip where Q_uu + mu I fails: a successful pass in trips of 3 (40 =
+    13 * 3 + 1, a left-over step) equals the step-by-step one bitwise in k, K,
     V and Q_u; a failed one is flagged by both, keeps the steps it reached
-    equal, and leaves the steps after the failure NaN (a DDP model far from the
-    optimum, batched too)."""
+    equal, and leaves the steps after the failure NaN in both (a DDP model far
+    from the optimum, batched too)."""
     task = unicycle(horizon=40)
     p, params = task.problem, task.params
     inf = jnp.full(2, jnp.inf)
@@ -564,13 +565,13 @@ def test_backward_pass_stops_at_the_failure_and_otherwise_equals_the_scan():
                 lin, U, mu, 0.0, -inf, inf, U, expansion, unroll=unroll
             )
 
-        loop, scan = (
+        loop, trips = (
             jax.jit(lambda X, U: bwd(X, U, 1)),
-            jax.jit(lambda X, U: bwd(X, U, 2)),
+            jax.jit(lambda X, U: bwd(X, U, 3)),
         )
         batched = jax.jit(jax.vmap(lambda X, U: bwd(X, U, 1)))(X, U)
         for i in range(3):
-            a, b = loop(X[i], U[i]), scan(X[i], U[i])
+            a, b = loop(X[i], U[i]), trips(X[i], U[i])
             assert bool(a.ok) == bool(b.ok) == bool(batched.ok[i]) == ok
             reached = np.isfinite(np.asarray(a.k)).all(axis=1)
             if ok:
@@ -586,7 +587,9 @@ def test_backward_pass_stops_at_the_failure_and_otherwise_equals_the_scan():
                 np.testing.assert_array_equal(
                     got[first_bad + 1 :], ref[first_bad + 1 :]
                 )
-                assert np.isnan(got[:first_bad]).all()
+                assert (
+                    np.isnan(got[:first_bad]).all() and np.isnan(ref[:first_bad]).all()
+                )
                 # the batch runs with its axis last: the same to rounding
                 np.testing.assert_allclose(getattr(batched, name)[i], got, rtol=1e-12)
 

@@ -20,5 +20,5 @@ tol_grad: null              #   and max |Q_u| <= tol_grad (null: 1e-9, 1e-5 in f
                             #   1e-7, 1e-5 in float32, pijax.trajopt.DEFAULT_TOLERANCES)
 boxqp_iterations: 25
 mjx_batch_size: 50
-unroll: 1                   # unroll of the scans over time
+unroll: null                # time steps per trip of the scans over time (null: the solver's default)
 line_search: sequential     # sequential (largest step first) | parallel (vmap)

@@ -50,6 +50,19 @@ from pijax.trajopt.linalg import (
     tr,
 )
 
+# Time steps per trip of the backward pass's loop where ``unroll`` is None (the
+# solver's default): iLQR's and DDP's pass (no box-QP, eigenvalue fix or noise
+# terms) 4 for one problem and 1 for a batch run with its axis last, every
+# other scan 1. Measured on one thread, in one process, against 1: one
+# unicycle solve (T = 100) -21 % (ilqr) and -16 % (ddp), pendulum (T = 200)
+# -3 % and -1 %; every scan at 8 or 10 no gain or a loss; batched (100
+# unicycle problems) every scan at 2 to 10 was 0 to 20 % slower. Unrolling
+# costs compile time: every scan at 4 (forward passes, box-QP and noisy
+# passes too) doubled first calls (pendulum ilqr 7.0 -> 13.9 s, sddp with
+# box-QP 22.5 -> 39.8 s) and the test suite's time (386 -> 611 s); this
+# default leaves them as they were.
+UNROLL_ONE, UNROLL_BATCHED = 4, 1
+
 
 class BackwardResult(NamedTuple):
     """Attributes:
@@ -137,7 +150,7 @@ def backward_pass(
     eig_fix: bool = False,
     use_boxqp: bool = False,
     boxqp_iterations: int = 25,
-    unroll: int = 1,
+    unroll: int | None = None,
     newton=1.0,
 ) -> BackwardResult:
     """Reverse scan over ``T`` steps from ``V_T = h`` (thesis Table 8.1).
@@ -152,9 +165,11 @@ def backward_pass(
         expansion: which terms of eq. 2.89 are on.
         eig_fix: apply the thesis's eigenvalue fix to ``Q_uu``.
         use_boxqp: solve the box-QP for ``k`` (bounded problems).
-        unroll: ``lax.scan`` unroll factor (fewer loop trips on CPU); at 1
-            the pass is a loop that stops where every ``Q_uu + mu I`` has
-            failed (:func:`_reverse_until_failure`).
+        unroll: time steps per trip of the pass's loop (fewer trips on CPU),
+            which stops after the trip where every ``Q_uu + mu I`` has failed
+            (:func:`_reverse_until_failure`); None: ``UNROLL_ONE`` /
+            ``UNROLL_BATCHED`` on the path without box-QP, eigenvalue fix and
+            noise terms, else 1.
         newton: weight ``[]`` of the second-order terms (1: the expansion's
             own; 0: its Gauss-Newton model in the same trace, per problem
             under vmap). The solver instead runs the Gauss-Newton model as
@@ -169,25 +184,34 @@ def backward_pass(
     noise = expansion.noise_order >= 1 and lin.c is not None
     m = lin.fu.shape[-1]
 
-    def run(lin, U, k_warm, mu, newton):
-        return _pass(
-            lin, U, k_warm, mu, newton, lam, lower, upper, expansion, eig_fix,
-            use_boxqp, boxqp_iterations, unroll,
-        )  # fmt: skip
+    def run(steps):
+        steps = steps if unroll is None else unroll
+
+        def run(lin, U, k_warm, mu, newton):
+            return _pass(
+                lin, U, k_warm, mu, newton, lam, lower, upper, expansion, eig_fix,
+                use_boxqp, boxqp_iterations, steps,
+            )  # fmt: skip
+
+        return run
 
     if eig_fix or use_boxqp or noise or m > UNROLL_MAX:
-        return run(lin, U, k_warm, mu, newton)
-    return batch_last(run)(lin, U, k_warm, mu, newton)
+        return run(1)(lin, U, k_warm, mu, newton)
+    one, batched = run(UNROLL_ONE), run(UNROLL_BATCHED)
+    return batch_last(one, batched)(lin, U, k_warm, mu, newton)
 
 
-def _reverse_until_failure(body, init, xs):
-    """``lax.scan(body, init, xs, reverse=True)`` that stops at the first time
-    step where every problem's ``Q_uu + mu I`` failed (the carry's last
-    element ``ok``): the rest of a failed pass cannot succeed, and far from
-    the optimum DDP's full model fails within the last steps of the horizon
-    (unicycle: median 17 of 100), so a failed attempt costs a fraction of a
-    pass. Outputs of the steps not reached stay NaN."""
+def _reverse_until_failure(body, init, xs, unroll=1):
+    """``lax.scan(body, init, xs, reverse=True)`` that stops at the first block
+    of ``unroll`` time steps after which every problem's ``Q_uu + mu I`` has
+    failed (the carry's last element ``ok``): the rest of a failed pass cannot
+    succeed, and far from the optimum DDP's full model fails within the last
+    steps of the horizon (unicycle: median 17 of 100), so a failed attempt
+    costs a fraction of a pass. Each trip of the loop runs ``unroll`` steps
+    (``T % unroll`` left-over steps, the last ones of the horizon, first and
+    without a test). Outputs of the steps not reached stay NaN."""
     T = jax.tree.leaves(xs)[0].shape[0]
+    u = max(1, min(unroll, T))
     x0 = jax.tree.map(lambda a: a[0], xs)
     out_shape = jax.eval_shape(lambda c, x: body(c, x)[1], init, x0)
     outs = jax.tree.map(
@@ -199,20 +223,37 @@ def _reverse_until_failure(body, init, xs):
         out_shape,
     )
 
+    def run(carry, outs, t_end, steps):
+        """Steps ``t_end - 1`` down to ``t_end - steps``: inputs read, and
+        outputs written, as one block."""
+        t0 = t_end - steps
+        block = jax.tree.map(
+            lambda a: jax.lax.dynamic_slice_in_dim(a, t0, steps, 0), xs
+        )
+        done = [None] * steps
+        for j in reversed(range(steps)):
+            carry, done[j] = body(carry, jax.tree.map(lambda a, j=j: a[j], block))
+        new = jax.tree.map(lambda *o: jnp.stack(o), *done)
+        outs = jax.tree.map(
+            lambda o, v: jax.lax.dynamic_update_slice_in_dim(o, v, t0, 0), outs, new
+        )
+        return carry, outs
+
+    rest = T % u
+    carry = init
+    if rest:
+        carry, outs = run(carry, outs, T, rest)
+
     def again(c):
         t, carry, _ = c
-        return (t >= 0) & jnp.any(carry[-1])
+        return (t > 0) & jnp.any(carry[-1])
 
     def step(c):
         t, carry, outs = c
-        x = jax.tree.map(lambda a: jax.lax.dynamic_index_in_dim(a, t, 0, False), xs)
-        carry, out = body(carry, x)
-        outs = jax.tree.map(
-            lambda o, v: jax.lax.dynamic_update_index_in_dim(o, v, t, 0), outs, out
-        )
-        return t - 1, carry, outs
+        carry, outs = run(carry, outs, t, u)
+        return t - u, carry, outs
 
-    _, carry, outs = jax.lax.while_loop(again, step, (T - 1, init, outs))
+    _, carry, outs = jax.lax.while_loop(again, step, (T - rest, carry, outs))
     return carry, outs
 
 
@@ -275,12 +316,7 @@ def _pass(
         jnp.ones(batch, bool),
     )
     xs = (per_step, U, k_warm)
-    if unroll > 1:
-        (Vx0, Vxx0, dV, ok), outs = jax.lax.scan(
-            body, init, xs, reverse=True, unroll=unroll
-        )
-    else:
-        (Vx0, Vxx0, dV, ok), outs = _reverse_until_failure(body, init, xs)
+    (Vx0, Vxx0, dV, ok), outs = _reverse_until_failure(body, init, xs, unroll)
     k, K, Vx, Vxx, free, Qu = outs
     if free is None:
         free = jnp.ones_like(Qu, dtype=bool)

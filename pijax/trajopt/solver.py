@@ -128,8 +128,11 @@ class SolverConfig:
         eig_fix: apply the thesis's eigenvalue fix of ``Q_uu`` (8.2).
         boxqp_iterations: fixed projected-Newton iterations.
         mjx_batch_size: ``lax.map`` batch for ``mjx_autodiff``.
-        unroll: unroll factor of the backward and forward scans over time
-            (fewer loop trips; worth it on CPU for small state dimensions).
+        unroll: time steps per trip of the backward and forward scans over
+            time (fewer loop trips; worth it on CPU for small state
+            dimensions, at the price of compile time); None: iLQR's and DDP's
+            backward pass 4 for one problem and 1 batched, every other scan 1
+            (``backward.UNROLL_ONE``, measured there).
         line_search: ``"sequential"`` (step sizes largest first, stopping at
             the first accepted: usually one rollout) or ``"parallel"`` (all
             rollouts at once with ``vmap``; the same step is chosen).
@@ -145,7 +148,7 @@ class SolverConfig:
     eig_fix: bool = False
     boxqp_iterations: int = 25
     mjx_batch_size: int = 50
-    unroll: int = 1
+    unroll: int | None = None
     line_search: str = "sequential"
 
     def __post_init__(self):
@@ -163,7 +166,8 @@ class SolverConfig:
         _check_int("max_iterations", self.max_iterations, 1)
         _check_int("boxqp_iterations", self.boxqp_iterations, 1)
         _check_int("mjx_batch_size", self.mjx_batch_size, 1)
-        _check_int("unroll", self.unroll, 1)
+        if self.unroll is not None:
+            _check_int("unroll", self.unroll, 1)
         if not isinstance(self.eig_fix, bool):
             raise ValueError(f"eig_fix must be true or false (got {self.eig_fix!r})")
         if self.derivatives == "native_fd" and self.expansion.dynamics_order > 1:
@@ -370,7 +374,7 @@ def _noise_term(problem: Problem, X, U, P, params):
 
 
 def _forward(
-    problem: Problem, X, U, k, K, alpha, params, lower, upper, clip, unroll=1,
+    problem: Problem, X, U, k, K, alpha, params, lower, upper, clip, unroll=None,
     lanes=False,
 ):  # fmt: skip
     """Closed-loop rollout ``u = U + alpha k + K (x - X)`` (thesis Table 8.1).
@@ -395,11 +399,14 @@ def _forward(
         return x_next, (x_next, u)
 
     ts = jnp.arange(U.shape[0])
+    unroll = 1 if unroll is None else unroll  # (compile time: backward.UNROLL_ONE)
     _, (Xn, Un) = jax.lax.scan(body, X[0], (ts, X[:-1], U, k, K), unroll=unroll)
     return jnp.concatenate([X[:1], Xn], axis=0), Un
 
 
-def _trial(problem: Problem, X, U, k, K, alpha, params, lower, upper, clip, unroll=1):
+def _trial(
+    problem: Problem, X, U, k, K, alpha, params, lower, upper, clip, unroll=None
+):
     """One line-search trial: :func:`_forward` and the deterministic cost of
     its trajectory, ``(X, U, J)``. Under ``vmap`` it runs once with the batch
     axis last (:func:`~pijax.trajopt.linalg.batch_last`; measured on the
