@@ -184,8 +184,8 @@ def backward_pass(
     noise = expansion.noise_order >= 1 and lin.c is not None
     m = lin.fu.shape[-1]
 
-    def run(steps):
-        steps = steps if unroll is None else unroll
+    def steps_a_trip(default):  # the pass with ``unroll`` or this default
+        steps = default if unroll is None else unroll
 
         def run(lin, U, k_warm, mu, newton):
             return _pass(
@@ -196,8 +196,8 @@ def backward_pass(
         return run
 
     if eig_fix or use_boxqp or noise or m > UNROLL_MAX:
-        return run(1)(lin, U, k_warm, mu, newton)
-    one, batched = run(UNROLL_ONE), run(UNROLL_BATCHED)
+        return steps_a_trip(1)(lin, U, k_warm, mu, newton)
+    one, batched = steps_a_trip(UNROLL_ONE), steps_a_trip(UNROLL_BATCHED)
     return batch_last(one, batched)(lin, U, k_warm, mu, newton)
 
 

@@ -110,9 +110,12 @@ STATUS_NAMES = {
 }
 
 
-def _check_int(name: str, value, low: int) -> None:
+def _check_int(name: str, value, low: int, optional: bool = False) -> None:
+    if optional and value is None:
+        return
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise ValueError(f"{name} must be an integer >= {low} (got {value!r})")
+        either = "null or " if optional else ""
+        raise ValueError(f"{name} must be {either}an integer >= {low} (got {value!r})")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -166,8 +169,7 @@ class SolverConfig:
         _check_int("max_iterations", self.max_iterations, 1)
         _check_int("boxqp_iterations", self.boxqp_iterations, 1)
         _check_int("mjx_batch_size", self.mjx_batch_size, 1)
-        if self.unroll is not None:
-            _check_int("unroll", self.unroll, 1)
+        _check_int("unroll", self.unroll, 1, optional=True)
         if not isinstance(self.eig_fix, bool):
             raise ValueError(f"eig_fix must be true or false (got {self.eig_fix!r})")
         if self.derivatives == "native_fd" and self.expansion.dynamics_order > 1:
