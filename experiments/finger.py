@@ -38,6 +38,8 @@ import pijax  # noqa: F401, E402  (XLA flags before any JAX computation)
 
 TASK_NAMES = ("finger_flex", "finger_tap")
 MODELS = ("A", "B")
+# ``info["start"]`` of a figures' solve from the study's best controls (--init best)
+BEST_START = "best of the multi-start study"
 MODEL_LABEL = {"A": "model A (An et al. 1983)", "B": "model B (Valero-Cuevas 1998)"}
 
 
@@ -538,7 +540,7 @@ def comparison_markdown(
     from envs.finger import JOINTS, TENDONS
 
     starts = {info["start"] for case in cases.values() for _, _, info in case.values()}
-    best = starts == {"best of the multi-start study"}
+    best = starts == {BEST_START}
     lines = [
         "# Index finger (thesis ch. 8): iLQG on two moment-arm models",
         "",
@@ -704,7 +706,7 @@ def main(argv=None) -> int:
         for model in args.models:
             U0 = best_start(out, task_name, model)[1] if args.init == "best" else None
             task, res, info = solve_case(task_name, model, args.derivatives, U0)
-            info["start"] = "best of the multi-start study" if U0 is not None else 0
+            info["start"] = BEST_START if U0 is not None else 0
             print(
                 f"{task_name} / {model} / {args.derivatives}: {info['iterations']} it "
                 f"({info['status']}), {1e3 * info['time_per_iteration_s']:.1f} ms/it, "
