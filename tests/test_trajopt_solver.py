@@ -654,6 +654,24 @@ def test_vmapped_backward_pass_runs_batch_last_and_equals_each_problem():
             return backward_pass(lin, U, mu, 0.0, -inf, inf, U, expansion, newton=w)
 
         batched = jax.jit(jax.vmap(one))(x0, U, jnp.asarray(mus), newton)
+        # the same pass called on arrays with the batch axis already last
+        # (lanes: how the batched DDP retries run it), outputs batch-last
+        lins = jax.vmap(
+            lambda x0, U, e=expansion: linearize(
+                p, rollout(p, x0, U, params), U, params, e
+            )
+        )(x0, U)
+        last = jax.tree.map(lambda a: jnp.moveaxis(a, 0, -1), (lins, U))
+        lanes = jax.jit(
+            lambda lin, U, mu, w, e=expansion: backward_pass(
+                lin, U, mu, 0.0, -inf, inf, U, e, newton=w, lanes=True
+            )
+        )(*last, jnp.asarray(mus), newton)
+        lanes = jax.tree.map(lambda a: jnp.moveaxis(a, -1, 0), lanes)
+        for name in ("k", "K", "dV", "Vx", "Vxx", "Qu", "ok"):
+            np.testing.assert_array_equal(
+                getattr(lanes, name), getattr(batched, name), err_msg=name
+            )
         for i in range(3):
             ref = jax.jit(one)(x0[i], U[i], mus[i], newton[i])
             assert bool(batched.ok[i]) == bool(ref.ok)
@@ -670,6 +688,10 @@ def test_vmapped_backward_pass_runs_batch_last_and_equals_each_problem():
             [True, True, True] if expansion.dynamics_order == 1 else [False, True, True]
         )
         assert np.asarray(batched.ok).tolist() == expected
+    # only that pass takes trailing batch axes: the box-QP's does not
+    with pytest.raises(ValueError, match="lanes"):
+        backward_pass(*last, 0.0, 0.0, -inf, inf, last[1], Expansion(1, 0),
+                      use_boxqp=True, lanes=True)  # fmt: skip
 
 
 def test_model_based_algorithms_default_to_float64():

@@ -152,6 +152,7 @@ def backward_pass(
     boxqp_iterations: int = 25,
     unroll: int | None = None,
     newton=1.0,
+    lanes: bool = False,
 ) -> BackwardResult:
     """Reverse scan over ``T`` steps from ``V_T = h`` (thesis Table 8.1).
 
@@ -174,6 +175,9 @@ def backward_pass(
             own; 0: its Gauss-Newton model in the same trace, per problem
             under vmap). The solver instead runs the Gauss-Newton model as
             its own pass (the first-order expansion), which costs less.
+        lanes: every array (and ``mu``) carries a trailing batch axis
+            (``lin.hx: [n, B]``, ``U: [T, m, B]``, ``mu: [B]``) and so does
+            every output; only on the path that :func:`runs_batch_last`.
 
     Under ``jax.vmap`` the pass without box-QP, eigenvalue fix and noise terms
     (iLQR, DDP) runs with the batch axis moved last
@@ -181,8 +185,7 @@ def backward_pass(
     """
     mu = jnp.asarray(mu, lin.hx.dtype)
     newton = jnp.asarray(newton, lin.hx.dtype)
-    noise = expansion.noise_order >= 1 and lin.c is not None
-    m = lin.fu.shape[-1]
+    m = lin.fu.shape[2 if lanes else -1]
 
     def steps_a_trip(default):  # the pass with ``unroll`` or this default
         steps = default if unroll is None else unroll
@@ -195,10 +198,24 @@ def backward_pass(
 
         return run
 
-    if eig_fix or use_boxqp or noise or m > UNROLL_MAX:
+    if not runs_batch_last(lin, expansion, m, eig_fix, use_boxqp):
+        if lanes:
+            raise ValueError("lanes: only the pass without box-QP, eigenvalue fix "
+                             "and noise terms takes trailing batch axes")  # fmt: skip
         return steps_a_trip(1)(lin, U, k_warm, mu, newton)
     one, batched = steps_a_trip(UNROLL_ONE), steps_a_trip(UNROLL_BATCHED)
+    if lanes:
+        return batched(lin, U, k_warm, mu, newton)
     return batch_last(one, batched)(lin, U, k_warm, mu, newton)
+
+
+def runs_batch_last(lin: Linearization, expansion: Expansion, m: int,
+                    eig_fix: bool, use_boxqp: bool) -> bool:  # fmt: skip
+    """Whether :func:`backward_pass` runs with the batch axis last under
+    ``vmap`` (and takes ``lanes``): no box-QP, eigenvalue fix or noise terms,
+    and at most ``UNROLL_MAX`` controls ``m``."""
+    noise = expansion.noise_order >= 1 and lin.c is not None
+    return not (eig_fix or use_boxqp or noise or m > UNROLL_MAX)
 
 
 def _reverse_until_failure(body, init, xs, unroll=1):
