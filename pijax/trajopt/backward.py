@@ -177,7 +177,7 @@ def backward_pass(
             its own pass (the first-order expansion), which costs less.
         lanes: every array (and ``mu``) carries a trailing batch axis
             (``lin.hx: [n, B]``, ``U: [T, m, B]``, ``mu: [B]``) and so does
-            every output; only on the path that :func:`runs_batch_last`.
+            every output; only where :func:`runs_batch_last` holds.
 
     Under ``jax.vmap`` the pass without box-QP, eigenvalue fix and noise terms
     (iLQR, DDP) runs with the batch axis moved last

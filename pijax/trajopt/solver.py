@@ -540,7 +540,9 @@ def _machinery(
         the same for every problem (full at mu, Gauss-Newton at mu, full at
         the raised mu, ...), so all problems still searching are at the same
         attempt: ``phase`` is one number, and each attempt is one pass of one
-        model (the Gauss-Newton one without the second-order terms)."""
+        model (the Gauss-Newton one without the second-order terms). With
+        ``lanes`` the batch's passes take and give arrays with the batch axis
+        last (``backward_pass(..., lanes=True)``)."""
 
         def todo(mu, phase, bwd):  # the Gauss-Newton model is tried at every mu
             gn_left = (phase == 0) if second_order else jnp.zeros((), bool)
