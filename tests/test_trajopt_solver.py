@@ -694,6 +694,49 @@ def test_vmapped_backward_pass_runs_batch_last_and_equals_each_problem():
                       use_boxqp=True, lanes=True)  # fmt: skip
 
 
+def test_stepwise_expansion_pass_equals_the_pass_on_stored_derivatives():
+    """The lean solver leaves the autodiff expansion to the backward pass,
+    which computes each step's terms where it reaches them (no stored
+    ``[T, ...]`` derivatives). For iLQR and DDP (second-order terms), at
+    several mu, one problem (4 steps a trip) and a batch (axis last), with a
+    box-QP pass too, it must give what the pass on ``linearize``'s arrays
+    gives."""
+    from pijax.trajopt.derivatives import step_terms, stepwise
+
+    task = pendulum(horizon=25, dynamics="jax")
+    p, params = task.problem, task.params
+    lower, upper = p.bounds(jnp.float64)
+    rng = np.random.default_rng(11)
+    U = jnp.asarray(rng.normal(0.0, 1.0, (3, 25, 1)))
+    x0 = jnp.asarray(rng.uniform(-1, 1, (3, 2)))
+    X = jax.vmap(lambda x, u: rollout(p, x, u, params))(x0, U)
+    mus = jnp.asarray([0.0, 0.3, 3.0])
+    for expansion in (Expansion(1, 0), Expansion(2, 0)):
+        for boxqp in (False, True):
+
+            def stored(X, U, mu, e=expansion, b=boxqp):
+                lin = linearize(p, X, U, params, e)
+                return backward_pass(lin, U, mu, 0.0, lower, upper, U, e, use_boxqp=b)
+
+            def steps(X, U, mu, e=expansion, b=boxqp):
+                return backward_pass(
+                    stepwise(p, X, params), U, mu, 0.0, lower, upper, U, e,
+                    use_boxqp=b, step_terms=step_terms(p, e),
+                )  # fmt: skip
+
+            batched = [jax.jit(jax.vmap(f))(X, U, mus) for f in (stored, steps)]
+            for i in range(3):
+                one = [jax.jit(f)(X[i], U[i], mus[i]) for f in (stored, steps)]
+                assert bool(one[0].ok) == bool(one[1].ok) == bool(batched[1].ok[i])
+                for name in ("k", "K", "dV", "Vx", "Vxx", "Qu"):
+                    ref = getattr(one[0], name)
+                    for got in (getattr(one[1], name), getattr(batched[1], name)[i]):
+                        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-14,
+                                                   err_msg=name)  # fmt: skip
+                    np.testing.assert_allclose(getattr(batched[0], name)[i], ref,
+                                               rtol=1e-11, atol=1e-13)  # fmt: skip
+
+
 def test_model_based_algorithms_default_to_float64():
     from omegaconf import OmegaConf
 

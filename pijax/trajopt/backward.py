@@ -153,11 +153,15 @@ def backward_pass(
     unroll: int | None = None,
     newton=1.0,
     lanes: bool = False,
+    step_terms=None,
 ) -> BackwardResult:
     """Reverse scan over ``T`` steps from ``V_T = h`` (thesis Table 8.1).
 
     Args:
-        lin: expansion of the nominal trajectory.
+        lin: expansion of the nominal trajectory: a :class:`Linearization`,
+            or with ``step_terms`` a
+            :class:`~pijax.trajopt.derivatives.Stepwise` (states, parameters
+            and terminal terms) whose steps the pass expands as it reaches them.
         U: nominal controls ``[T, m]`` (for the box-QP bounds).
         mu: control regulariser ``[]`` (``H = Q_uu + mu I``).
         lam: eigenvalue-fix shift ``[]`` (used when ``eig_fix``).
@@ -178,6 +182,17 @@ def backward_pass(
         lanes: every array (and ``mu``) carries a trailing batch axis
             (``lin.hx: [n, B]``, ``U: [T, m, B]``, ``mu: [B]``) and so does
             every output; only where :func:`runs_batch_last` holds.
+        step_terms: with a ``Stepwise`` ``lin``, ``(x, u, t, params) ->
+            Linearization`` of one step
+            (:func:`~pijax.trajopt.derivatives.step_terms`). The batch-last
+            pass (under ``vmap``, or ``lanes``) calls it inside its loop,
+            vmapped over the batch axis; every other pass expands all steps
+            first (``vmap`` over time, as :func:`linearize`). Measured on one
+            thread: expansion and pass of 100 unicycle problems (T = 100)
+            0.83 against 1.08-1.12 ms from stored arrays, the same numbers;
+            for one problem inside the loop was faster on the unicycle
+            (-13 %) but slower on the pure-JAX pendulum (iLQR solve 15 -> 19
+            ms, DDP 8 -> 16 ms), and 3-5x slower through an MJX step.
 
     Under ``jax.vmap`` the pass without box-QP, eigenvalue fix and noise terms
     (iLQR, DDP) runs with the batch axis moved last
@@ -185,15 +200,21 @@ def backward_pass(
     """
     mu = jnp.asarray(mu, lin.hx.dtype)
     newton = jnp.asarray(newton, lin.hx.dtype)
-    m = lin.fu.shape[2 if lanes else -1]
+    m = U.shape[1 if lanes else -1]
 
-    def steps_a_trip(default):  # the pass with ``unroll`` or this default
+    def steps_a_trip(default, inside=False):  # with ``unroll`` or this default
         steps = default if unroll is None else unroll
 
         def run(lin, U, k_warm, mu, newton):
+            if step_terms is not None and not inside:  # every step first
+                ts = jnp.arange(U.shape[0])
+                per = jax.vmap(step_terms, in_axes=(0, 0, 0, None))
+                lin = per(lin.X[:-1], U, ts, lin.params)._replace(
+                    hx=lin.hx, hxx=lin.hxx
+                )
             return _pass(
                 lin, U, k_warm, mu, newton, lam, lower, upper, expansion, eig_fix,
-                use_boxqp, boxqp_iterations, steps,
+                use_boxqp, boxqp_iterations, steps, step_terms if inside else None,
             )  # fmt: skip
 
         return run
@@ -203,7 +224,8 @@ def backward_pass(
             raise ValueError("lanes: only the pass without box-QP, eigenvalue fix "
                              "and noise terms takes trailing batch axes")  # fmt: skip
         return steps_a_trip(1)(lin, U, k_warm, mu, newton)
-    one, batched = steps_a_trip(UNROLL_ONE), steps_a_trip(UNROLL_BATCHED)
+    one = steps_a_trip(UNROLL_ONE)
+    batched = steps_a_trip(UNROLL_BATCHED, inside=True)
     if lanes:
         return batched(lin, U, k_warm, mu, newton)
     return batch_last(one, batched)(lin, U, k_warm, mu, newton)
@@ -214,7 +236,7 @@ def runs_batch_last(lin: Linearization, expansion: Expansion, m: int,
     """Whether :func:`backward_pass` runs with the batch axis last under
     ``vmap`` (and takes ``lanes``): no box-QP, eigenvalue fix or noise terms,
     and at most ``UNROLL_MAX`` controls ``m``."""
-    noise = expansion.noise_order >= 1 and lin.c is not None
+    noise = expansion.noise_order >= 1 and getattr(lin, "c", None) is not None
     return not (eig_fix or use_boxqp or noise or m > UNROLL_MAX)
 
 
@@ -276,17 +298,25 @@ def _reverse_until_failure(body, init, xs, unroll=1):
 
 def _pass(
     lin, U, k_warm, mu, newton, lam, lower, upper, expansion, eig_fix, use_boxqp,
-    boxqp_iterations, unroll,
+    boxqp_iterations, unroll, step_terms=None,
 ) -> BackwardResult:  # fmt: skip
     """The scan of :func:`backward_pass`; arrays may carry trailing batch axes
     (``lin.hx: [n, *batch]``) on the path without box-QP, eigenvalue fix and
     noise terms."""
     batch = lin.hx.shape[1:]
-    per_step = lin._replace(hx=None, hxx=None)
+    if step_terms is None:
+        per_step = lin._replace(hx=None, hxx=None)
+    else:  # each step expanded where the loop reaches it
+        per_step = (lin.X[:-1], jnp.arange(U.shape[0]))
+        terms = step_terms
+        for _ in batch:  # (the batch axes trailing, params' leaves too)
+            terms = jax.vmap(terms, in_axes=(-1, -1, None, -1), out_axes=-1)
 
     def body(carry, inp):
         Vx, Vxx, dV, ok = carry
         lin_t, u, kw = inp
+        if step_terms is not None:
+            lin_t = terms(lin_t[0], u, lin_t[1], lin.params)
         Qx, Qu, Qxx, Qux, Quu = q_terms(lin_t, Vx, Vxx, expansion, newton)
         m = Qu.shape[0]
         H = Quu + mu * eye(m, Quu)  # crocoddyl's control reg.

@@ -320,6 +320,14 @@ def linearize(
 
         noise = jax.vmap(nd)(xs, U, ts)
 
+    lx, lu, lxx, lux, luu = jax.vmap(_cost_derivs(problem, params))(xs, U, ts)
+    hx, hxx = _terminal_derivs(problem, X[-1], params)
+    return Linearization(fx, fu, fxx, fxu, fuu, *noise, lx, lu, lxx, lux, luu, hx, hxx)
+
+
+def _cost_derivs(problem: Problem, params):
+    """Per-step ``(x, u, t) -> (l_x, l_u, l_xx, l_ux, l_uu)`` of ``dt * l``."""
+
     def ld(x, u, t):
         def cost(x, u):
             return running_cost(problem, x, u, t, params)
@@ -333,11 +341,51 @@ def linearize(
         )(x, u)
         return lx, lu, lxx, lux, luu
 
-    lx, lu, lxx, lux, luu = jax.vmap(ld)(xs, U, ts)
+    return ld
+
+
+def _terminal_derivs(problem: Problem, x, params):
+    """``(h_x, h_xx)`` of the terminal cost at ``x``."""
 
     def h(x):
         return problem.terminal_cost(x, params)
 
-    hx = jax.grad(h)(X[-1])
-    hxx = jax.hessian(h)(X[-1])
-    return Linearization(fx, fu, fxx, fxu, fuu, *noise, lx, lu, lxx, lux, luu, hx, hxx)
+    return jax.grad(h)(x), jax.hessian(h)(x)
+
+
+class Stepwise(NamedTuple):
+    """An ``autodiff`` expansion without noise terms left to the backward pass,
+    which computes each step's terms where it uses them
+    (:func:`step_terms`): no ``[T, ...]`` arrays of derivatives are stored.
+
+    Attributes:
+        X: the nominal states ``[T+1, n]``.
+        params: the cost / dynamics parameters (a pytree of arrays).
+        hx, hxx: terminal gradient ``[n]`` and Hessian ``[n, n]``.
+    """
+
+    X: jax.Array
+    params: object
+    hx: jax.Array
+    hxx: jax.Array
+
+
+def stepwise(problem: Problem, X, params) -> Stepwise:
+    """The :class:`Stepwise` expansion of ``X: [T+1, n]``."""
+    return Stepwise(X, params, *_terminal_derivs(problem, X[-1], params))
+
+
+def step_terms(problem: Problem, expansion: Expansion):
+    """``(x, u, t, params) -> Linearization`` of one step (no leading ``T``;
+    ``hx``, ``hxx`` and the noise terms None): what :func:`linearize` gives at
+    step ``t`` with the ``autodiff`` provider, from the same functions."""
+    order = expansion.dynamics_order
+
+    def at(x, u, t, params):
+        dyn = _step_derivs(problem, params, order)(x, u, t)
+        if order < 2:
+            dyn = tuple(dyn) + (None, None, None)
+        cost = _cost_derivs(problem, params)(x, u, t)
+        return Linearization(*dyn, *(None,) * 6, *cost, None, None)
+
+    return at

@@ -77,6 +77,8 @@ from pijax.trajopt.derivatives import (
     Linearization,
     check_provider,
     linearize,
+    step_terms,
+    stepwise,
 )
 from pijax.trajopt.linalg import batch_last, batch_rule, mv
 from pijax.trajopt.problem import (
@@ -475,10 +477,12 @@ def _machinery(
     The loop carries only what the next iteration reads. With ``autodiff``
     derivatives the expansion is recomputed from ``(X, U)`` at the start of
     each iteration rather than carried (a rejected step repeats a cheap
-    linearisation), except by the noisy variants, whose line search expands
-    the accepted trial anyway. With ``lean_gains`` (the batch solver) the gains and
-    value Hessians of the result also come from one backward pass at the final
-    trajectory in ``finish`` (for a certified solution the numbers the last
+    linearisation; for pure-JAX dynamics the batched backward pass computes
+    it step by step, :class:`~pijax.trajopt.derivatives.Stepwise`), except by
+    the noisy variants, whose line search expands the accepted trial anyway.
+    With ``lean_gains`` (the batch solver) the gains and value Hessians of
+    the result also come from one backward pass at the final trajectory in
+    ``finish`` (for a certified solution the numbers the last
     iteration computed: the same inputs) instead of being carried; the
     box-QP's warm start ``k`` and the noise term's ``S`` are carried only where
     they are used. Under ``vmap`` every carried array is copied and selected
@@ -515,6 +519,16 @@ def _machinery(
     second_order = expansion.dynamics_order > 1 or expansion.noise_order > 1
     gauss_newton = Expansion(1, min(expansion.noise_order, 1))
 
+    # The lean expansion of pure-JAX dynamics is left to the backward pass
+    # (derivatives.Stepwise), whose batched pass computes each step's terms
+    # where it reaches them (backward_pass's step_terms). Not through an MJX
+    # step (a problem with a native model): inside the loop its Jacobians
+    # compile and run far slower (one pendulum DDP solve: first call 13.9 ->
+    # 102 s).
+    in_pass = lean and problem.native is None
+    terms = {gn: step_terms(problem, gauss_newton if gn else expansion)
+             for gn in (False, True)}  # fmt: skip
+
     def backward(lin, U, mu, k_warm, q: SolverParams, gn=False, lanes=False):
         return backward_pass(
             lin,
@@ -530,6 +544,7 @@ def _machinery(
             boxqp_iterations=config.boxqp_iterations,
             unroll=config.unroll,
             lanes=lanes,
+            step_terms=terms[gn] if in_pass else None,
         )
 
     def retries(full, gn, mu, delta, q: SolverParams, batched=False, lanes=False):
@@ -613,6 +628,8 @@ def _machinery(
     regularised = batch_rule(one, batch) if second_order else one
 
     def expansion_at(s: _State):  # recomputed (lean) or carried
+        if in_pass:
+            return stepwise(problem, s.X, params)
         return lin_of(s.X, s.U) if lean else s.lin
 
     def regularised_pass(s: _State):
