@@ -523,8 +523,9 @@ def _machinery(
     # (derivatives.Stepwise), whose batched pass computes each step's terms
     # where it reaches them (backward_pass's step_terms). Not through an MJX
     # step (a problem with a native model): inside the loop its Jacobians
-    # compile and run far slower (one pendulum DDP solve: first call 13.9 ->
-    # 102 s).
+    # compile and run far slower (measured for one pendulum solve with the
+    # expansion inside the loop: DDP first call 13.9 -> 102 s, iLQR 0.17 ->
+    # 0.55 s a solve; a batch through MJX that way is not measured).
     in_pass = lean and problem.native is None
     terms = {gn: step_terms(problem, gauss_newton if gn else expansion)
              for gn in (False, True)}  # fmt: skip
