@@ -38,7 +38,7 @@ import jax
 import jax.numpy as jnp
 
 from pijax.trajopt.boxqp import box_qp
-from pijax.trajopt.derivatives import Expansion, Linearization
+from pijax.trajopt.derivatives import Expansion, Linearization, expand_steps
 from pijax.trajopt.linalg import (
     UNROLL_MAX,
     batch_last,
@@ -207,11 +207,7 @@ def backward_pass(
 
         def run(lin, U, k_warm, mu, newton):
             if step_terms is not None and not inside:  # every step first
-                ts = jnp.arange(U.shape[0])
-                per = jax.vmap(step_terms, in_axes=(0, 0, 0, None))
-                lin = per(lin.X[:-1], U, ts, lin.params)._replace(
-                    hx=lin.hx, hxx=lin.hxx
-                )
+                lin = expand_steps(lin, U, step_terms)
             return _pass(
                 lin, U, k_warm, mu, newton, lam, lower, upper, expansion, eig_fix,
                 use_boxqp, boxqp_iterations, steps, step_terms if inside else None,

@@ -389,3 +389,12 @@ def step_terms(problem: Problem, expansion: Expansion):
         return Linearization(*dyn, *(None,) * 6, *cost, None, None)
 
     return at
+
+
+def expand_steps(lin: Stepwise, U, terms) -> Linearization:
+    """Every step of a :class:`Stepwise` expansion at once (``vmap`` over
+    time of ``terms``, a :func:`step_terms` function): the arrays
+    :func:`linearize` gives with the ``autodiff`` provider."""
+    ts = jnp.arange(U.shape[0])
+    per = jax.vmap(terms, in_axes=(0, 0, 0, None))(lin.X[:-1], U, ts, lin.params)
+    return per._replace(hx=lin.hx, hxx=lin.hxx)

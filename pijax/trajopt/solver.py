@@ -75,7 +75,9 @@ from pijax.trajopt.backward import backward_pass, psd_part, runs_batch_last
 from pijax.trajopt.derivatives import (
     Expansion,
     Linearization,
+    Stepwise,
     check_provider,
+    expand_steps,
     linearize,
     step_terms,
     stepwise,
@@ -545,7 +547,7 @@ def _machinery(
             boxqp_iterations=config.boxqp_iterations,
             unroll=config.unroll,
             lanes=lanes,
-            step_terms=terms[gn] if in_pass else None,
+            step_terms=terms[gn] if isinstance(lin, Stepwise) else None,
         )
 
     def retries(full, gn, mu, delta, q: SolverParams, batched=False, lanes=False):
@@ -592,6 +594,9 @@ def _machinery(
         return mu, delta, bwd
 
     def one(lin, U, mu, delta, k_warm, q):
+        if isinstance(lin, Stepwise):  # expanded once for all attempts
+            lin = expand_steps(lin, U, terms[False])
+
         def model(gn):
             return lambda mu: backward(lin, U, mu, k_warm, q, gn)
 
