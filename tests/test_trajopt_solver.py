@@ -278,7 +278,7 @@ def test_vmap_over_start_states_matches_single_solves():
     assert np.all(np.asarray(batch.status) == CONVERGED)
     assert len(set(np.asarray(batch.iterations).tolist())) > 2  # regroups happen
     # each problem only as long as it needs (regrouped when the batch can
-    # shrink, 5 -> 4 -> 2 -> 1 with padding copies, or every 2 iterations):
+    # shrink, 5 -> 4 -> 2 -> 1 with padding copies, or every 2 trips):
     # the same solutions
     for chunk in (None, 2):
         compact = make_batch_solver(task.problem, SolverConfig("ilqr"), chunk=chunk)
@@ -316,6 +316,52 @@ def test_batched_ddp_regularisation_matches_single_solves():
             assert float(out.mu[i]) == pytest.approx(float(single.mu), rel=1e-12)
             np.testing.assert_allclose(out.U[i], single.U, atol=1e-9)
             np.testing.assert_allclose(out.cost[i], single.cost, rtol=1e-12)
+
+
+@pytest.mark.parametrize("variant", ["ilqr", "ddp"])
+def test_batch_line_search_takes_one_trial_a_trip_and_follows_each_problem(variant):
+    """The batch solver's sequential line search runs one trial per trip of
+    its loop: a rejected trial's search goes on at the next trip with the
+    next step size. The precondition (searches that went on) is read from the
+    batch's state; each problem must still take its own solve's steps: the
+    same iterations, cost history (one entry per iteration, not per trip),
+    mu, controls and status. A trip leaves a finished problem's state as it
+    is (bitwise), whatever the state."""
+    from pijax.trajopt.solver import _machinery
+
+    task = unicycle(horizon=30)
+    p, params = task.problem, task.params
+    X0 = jnp.array(
+        [[-1.0, -1.0, 1.0], [0.8, -0.6, 2.0], [0.3, 0.9, -1.5], [0.0, 0.5, 3.0]]
+    )
+    U0, sp = jnp.zeros((30, 2)), solver_params()
+    config = SolverConfig(variant)
+    init, body, _ = _machinery(p, config, params, sp, X0.dtype, lean_gains=True)
+    state = jax.jit(jax.vmap(lambda x0: init(x0, U0)))(X0)
+    trip = jax.jit(jax.vmap(body))
+    went_on = np.zeros(4, bool)
+    for t in range(40):
+        state = trip(state)
+        went_on |= np.asarray(state.trial) > 0
+        if t == 2:  # mid-solve: problem 0 marked finished must stay as it is
+            # (the batch keeps finished problems by the iteration's own selects)
+            held = state._replace(done=state.done.at[0].set(True))
+            after = trip(held)
+            for a, b in zip(jax.tree.leaves(held), jax.tree.leaves(after), strict=True):
+                np.testing.assert_array_equal(np.asarray(a)[0], np.asarray(b)[0])
+            assert int(after.it[1]) > int(held.it[1])  # the others go on
+    assert went_on.sum() >= 2
+    solver = make_solver(p, config)
+    out = make_batch_solver(p, config)(X0, U0, params, sp)
+    for i in range(4):
+        single = solver(X0[i], U0, params, sp)
+        assert int(out.iterations[i]) == int(single.iterations)
+        assert int(out.status[i]) == int(single.status) == CONVERGED
+        np.testing.assert_allclose(
+            out.cost_history[i], single.cost_history, rtol=1e-12
+        )  # (NaN where the other is NaN)
+        assert float(out.mu[i]) == pytest.approx(float(single.mu), rel=1e-12)
+        np.testing.assert_allclose(out.U[i], single.U, atol=1e-9)
 
 
 def test_ilqr_raises_mu_across_trips_where_its_model_is_not_convex():

@@ -15,7 +15,9 @@ out ``u = U + alpha k + K (x - X)`` for step sizes from the largest down
 (one after the other, or all at once with ``line_search="parallel"``) and
 accept the largest one that really decreases the cost by at least
 ``accept_ratio`` of the decrease the local model expects. A line search
-that finds no such step raises ``mu``.
+that finds no such step raises ``mu``. (The batch solver's sequential search
+takes one trial per trip of its loop, the next step size at the next trip:
+the same steps, :func:`make_batch_solver`.)
 
 Stopping rule (the status says which rule ended the solve):
 
@@ -354,6 +356,11 @@ class _State(NamedTuple):
     # mu was reset to 0 after a search that found no measurable decrease at a
     # larger mu (cleared by an accepted step): the certificate's recheck
     rechecked: jax.Array
+    # The batch solver's line search, one trial per trip (:func:`_machinery`'s
+    # ``staged``; None elsewhere): the index of the next step size to try
+    # (0: a new iteration) and whether a trial of this search was finite.
+    trial: jax.Array | None
+    finite: jax.Array | None
 
 
 def _noise_psd(problem: Problem, Vxx, expansion: Expansion):
@@ -507,6 +514,9 @@ def _machinery(
     carry_K = not (cheap and lean_gains)  # else recomputed in ``finish``
     carry_k = use_boxqp or carry_K  # the box-QP's warm start
     carry_S = noisy or carry_K  # the noise term's value Hessians
+    # The batch solver's sequential line search takes one trial per trip of
+    # the solver's loop (see ``body``).
+    staged = lean and lean_gains and config.line_search == "sequential"
 
     def lin_of(X, U):
         return linearize(
@@ -671,9 +681,18 @@ def _machinery(
             expected=jnp.full((), jnp.inf, dtype),
             grad=jnp.full((), jnp.inf, dtype),
             rechecked=jnp.zeros((), bool),
+            trial=jnp.zeros((), jnp.int32) if staged else None,
+            finite=jnp.zeros((), bool) if staged else None,
         )
 
     def body(s: _State) -> _State:
+        # A finished state (``s.done``) comes out unchanged, so that a batch
+        # can run every problem's iteration and keep the finished ones by the
+        # selects the iteration has anyway (``live`` gates every update)
+        # rather than by selecting the whole state afterwards (measured on the
+        # 100 unicycle problems of benchmarks/trajopt_crocoddyl.py, in one
+        # process: ilqr 126 -> 122 and 151 -> 145 ms, ddp 86 -> 83 ms).
+        live = ~s.done
         if second_order:
             mu, delta, bwd = regularised_pass(s)
             retry = jnp.zeros((), bool)
@@ -685,10 +704,10 @@ def _machinery(
             # (measured: 15-20 % of a batched unicycle solve).
             bwd = backward(expansion_at(s), s.U, s.mu, warm(s), sp)
             mu, delta = s.mu, s.delta
-            retry = ~bwd.ok & (s.mu <= sp.mu_max)
+            retry = live & ~bwd.ok & (s.mu <= sp.mu_max)
         if carry_S:
             # Re-base the current expected cost on the new S (eq. 8.7, last line).
-            S = jnp.where(bwd.ok, bwd.Vxx, s.S)
+            S = jnp.where(live & bwd.ok, bwd.Vxx, s.S)
             P = _noise_psd(problem, S, expansion)
             J_cur = s.cost - s.noise + _noise_term(problem, s.X, s.U, P, params)
         else:
@@ -705,7 +724,7 @@ def _machinery(
             & (expected_full <= sp.tol_fun * jnp.abs(J_cur))
             & (grad <= sp.tol_grad)
         )
-        can_step = bwd.ok & ~certified & (s.it < config.max_iterations)
+        can_step = live & bwd.ok & ~certified & (s.it < config.max_iterations)
         if clamp_step:
             boxed = can_step & (gamma <= eps)  # no feasible step left
             can_step = can_step & ~boxed
@@ -718,26 +737,32 @@ def _machinery(
         def select(ok, new, old):  # pytrees: new where ok, else old
             return jax.tree.map(lambda a, b: jnp.where(ok, a, b), new, old)
 
+        alphas = sp.alphas * gamma
+
+        def trial(alpha):
+            Xn, Un, J = _trial(
+                problem,
+                s.X,
+                s.U,
+                bwd.k,
+                bwd.K,
+                alpha,
+                params,
+                lower,
+                upper,
+                clip,
+                config.unroll,
+            )
+            J = J + _noise_term(problem, Xn, Un, P, params)  # (P of bwd.Vxx)
+            return Xn, Un, J
+
+        def decreases(alpha, J):  # a real decrease, a fair share of the model's
+            expected = -(alpha * bwd.dV[0] + alpha**2 * bwd.dV[1])
+            actual = J_cur - J
+            ok = actual >= sp.accept_ratio * expected
+            return jnp.isfinite(J) & (actual > 0) & ok
+
         def line_search(_):
-            alphas = sp.alphas * gamma
-
-            def trial(alpha):
-                Xn, Un, J = _trial(
-                    problem,
-                    s.X,
-                    s.U,
-                    bwd.k,
-                    bwd.K,
-                    alpha,
-                    params,
-                    lower,
-                    upper,
-                    clip,
-                    config.unroll,
-                )
-                J = J + _noise_term(problem, Xn, Un, P, params)  # (P of bwd.Vxx)
-                return Xn, Un, J
-
             def overshoots(Xn, Un):
                 # The noisy variants' fixed point (module docstring): the field
                 # Q_u(U; S(U)) at the trial, from a backward pass there (its own
@@ -753,12 +778,6 @@ def _machinery(
                 dU = Un - s.U
                 back = jnp.sum(Q_at * dU) > _CURVATURE * jnp.abs(jnp.sum(Qu * dU))
                 return at.ok & back & (gamma >= 1.0), lin_n
-
-            def decreases(alpha, J):  # a real decrease, a fair share of the model's
-                expected = -(alpha * bwd.dV[0] + alpha**2 * bwd.dV[1])
-                actual = J_cur - J
-                ok = actual >= sp.accept_ratio * expected
-                return jnp.isfinite(J) & (actual > 0) & ok
 
             if config.line_search == "parallel":
                 Xs, Us, Js = jax.vmap(trial)(alphas)
@@ -822,11 +841,32 @@ def _machinery(
         def skip(_):
             return jnp.zeros((), bool), s.X, s.U, J_cur, jnp.ones((), bool), lin0
 
-        found, X_new, U_new, J_new, any_finite, lin_new = jax.lax.cond(
-            can_step, line_search, skip, None
-        )
+        if staged:
+            # One trial per trip: a search whose trial is rejected goes on at
+            # the next trip with the next step size, from the same (X, U) and
+            # mu, whose backward pass (recomputed there: the same inputs, so
+            # the same gains, and for ddp the same regularisation attempts'
+            # outcome) costs a pass per rejected trial. A search loop inside
+            # the iteration runs, under vmap, every problem's search as long
+            # as the batch's longest and copies its carry; rejected trials are
+            # rare (on the 100 unicycle problems of the crocoddyl benchmark,
+            # 98 in 5216 ilqr iterations, mostly in the first five) but one
+            # in the batch is enough. Measured there, in one process: batched
+            # ilqr 122 -> 115, 117 -> 116 and 137 -> 130 ms, ddp 82 -> 67 ms,
+            # the same iterations and costs (bitwise).
+            X_new, U_new, J_new = trial(alphas[s.trial])
+            found = decreases(alphas[s.trial], J_new)
+            any_finite = s.finite | jnp.isfinite(J_new)
+            lin_new = lin0
+            searching = can_step & ~found & (s.trial + 1 < alphas.shape[0])
+        else:
+            found, X_new, U_new, J_new, any_finite, lin_new = jax.lax.cond(
+                can_step, line_search, skip, None
+            )
+            searching = jnp.zeros((), bool)
+        stepped = can_step & ~searching  # this trip ends an iteration
         accept = can_step & found
-        failed = can_step & ~found
+        failed = stepped & ~found
 
         X = jnp.where(accept, X_new, s.X)
         U = jnp.where(accept, U_new, s.U)
@@ -842,8 +882,11 @@ def _machinery(
         mu = jnp.where(accept, mu_d, jnp.where(failed | retry, mu_u, mu))
         delta = jnp.where(accept, delta_d, jnp.where(failed | retry, delta_u, delta))
         cost = jnp.where(accept, J_new, J_cur)
-        it = s.it + can_step.astype(jnp.int32)
-        history = s.history.at[it].set(jnp.where(can_step, cost, s.history[it]))
+        it = s.it + stepped.astype(jnp.int32)
+        # (a select, not ``.at[it].set``: under vmap that scatter became a loop
+        # over the batch, a trip per problem)
+        slot = jnp.arange(s.history.shape[0]) == it
+        history = jnp.where(slot & stepped, cost, s.history)
 
         # A failed search with an expected reduction below the precision of
         # the cost, or with mu past its cap, cannot be helped by more mu. At a
@@ -868,24 +911,31 @@ def _machinery(
             MAX_ITERATIONS,
         ).astype(jnp.int32)
         done = (~can_step & ~retry) | stuck
+
+        def kept(new, old):  # the scalars of a finished state stay as they are
+            return jnp.where(live, new, old)
+
+        new_bwd = live & bwd.ok
         return _State(
             X=X,
             U=U,
             lin=lin,
-            k=jnp.where(bwd.ok, bwd.k, s.k) if carry_k else None,
-            K=jnp.where(bwd.ok, bwd.K, s.K) if carry_K else None,
-            mu=mu,
-            delta=delta,
-            cost=cost,
+            k=jnp.where(new_bwd, bwd.k, s.k) if carry_k else None,
+            K=jnp.where(new_bwd, bwd.K, s.K) if carry_K else None,
+            mu=kept(mu, s.mu),
+            delta=kept(delta, s.delta),
+            cost=kept(cost, s.cost),
             history=history,
             it=it,
-            done=done,
-            status=status,
+            done=s.done | done,
+            status=kept(status, s.status),
             S=S,
-            noise=_noise_term(problem, X, U, P, params),
-            expected=expected_full,
-            grad=grad,
-            rechecked=(s.rechecked | recheck) & ~accept,
+            noise=kept(_noise_term(problem, X, U, P, params), s.noise),
+            expected=kept(expected_full, s.expected),
+            grad=kept(grad, s.grad),
+            rechecked=kept((s.rechecked | recheck) & ~accept, s.rechecked),
+            trial=jnp.where(searching, s.trial + 1, 0) if staged else None,
+            finite=searching & any_finite if staged else None,
         )
 
     def finish(s: _State) -> TrajOptResult:
@@ -947,7 +997,7 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int | None 
     ``vmap`` of a ``while_loop`` runs every problem until the slowest one is
     done. Here the vmapped loop advances all unfinished problems until so many
     have finished that the rest fit the next smaller batch size (or for at
-    most ``chunk`` iterations, when given); then the unfinished ones are
+    most ``chunk`` trips of the loop, when given); then the unfinished ones are
     gathered into that batch. The sizes are powers of 2 (and ``N`` itself),
     padded with copies: one compilation per size; a batch's cost per
     iteration grows about linearly with its size plus a fixed part (measured
@@ -957,6 +1007,12 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int | None 
     2 no faster). The results equal ``vmap(solve)``'s up to rounding (XLA's
     code differs with the batch size), so an iteration count can differ by one
     where a certificate number sits at its tolerance.
+
+    A trip of the loop is one backward pass and one line-search trial: with
+    the sequential line search a rejected trial's search goes on at the next
+    trip with the next step size (the iteration ends at an accepted or the
+    last trial; ``iterations`` and ``cost_history`` count iterations, as for
+    one solve), so that no problem waits for another's search.
 
     Returns:
         ``f(X0: [N, n], U0: [T, m], params, sp) -> TrajOptResult`` (leading
@@ -982,15 +1038,12 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int | None 
         smaller = (1 << (size - 1).bit_length()) // 2  # 100 -> 64, 64 -> 32, 1 -> 0
         real = jnp.arange(idx.shape[0]) < n_real  # the rest are padding copies
 
-        def guarded(s):  # finished problems stay as they are
-            return jax.tree.map(lambda a, b: jnp.where(s.done, a, b), s, body(s))
-
         def again(c):
             left = jnp.sum(real & ~c[0].done)
             return (left > smaller) & (c[1] < cap)
 
         def step(c):
-            return jax.vmap(guarded)(c[0]), c[1] + 1
+            return jax.vmap(body)(c[0]), c[1] + 1  # (finished ones unchanged)
 
         if size == 1:  # the last problem alone: the unbatched loop (no selects)
             one = jax.tree.map(lambda a: a[0], sub)
