@@ -515,8 +515,13 @@ def _machinery(
     carry_k = use_boxqp or carry_K  # the box-QP's warm start
     carry_S = noisy or carry_K  # the noise term's value Hessians
     # The batch solver's sequential line search takes one trial per trip of
-    # the solver's loop (see ``body``).
-    staged = lean and lean_gains and config.line_search == "sequential"
+    # the solver's loop (see ``body``), for pure-JAX dynamics: a rejected
+    # trial then costs a backward pass more (on the batched unicycle about
+    # 2.5 trials' time, for 2 % of the iterations); through an MJX step (a
+    # problem with a native model) the expansion it repeats is dearer, and
+    # that case is not measured.
+    staged = (lean and lean_gains and problem.native is None
+              and config.line_search == "sequential")  # fmt: skip
 
     def lin_of(X, U):
         return linearize(
@@ -1008,11 +1013,12 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int | None 
     code differs with the batch size), so an iteration count can differ by one
     where a certificate number sits at its tolerance.
 
-    A trip of the loop is one backward pass and one line-search trial: with
-    the sequential line search a rejected trial's search goes on at the next
-    trip with the next step size (the iteration ends at an accepted or the
-    last trial; ``iterations`` and ``cost_history`` count iterations, as for
-    one solve), so that no problem waits for another's search.
+    For pure-JAX dynamics with ``autodiff`` derivatives and the sequential
+    line search, a trip of the loop is one backward pass and one line-search
+    trial: a rejected trial's search goes on at the next trip with the next
+    step size (the iteration ends at an accepted or the last trial;
+    ``iterations`` and ``cost_history`` count iterations, as for one solve),
+    so that no problem waits for another's search.
 
     Returns:
         ``f(X0: [N, n], U0: [T, m], params, sp) -> TrajOptResult`` (leading
