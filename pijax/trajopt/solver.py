@@ -15,9 +15,9 @@ out ``u = U + alpha k + K (x - X)`` for step sizes from the largest down
 (one after the other, or all at once with ``line_search="parallel"``) and
 accept the largest one that really decreases the cost by at least
 ``accept_ratio`` of the decrease the local model expects. A line search
-that finds no such step raises ``mu``. (The batch solver's sequential search
-takes one trial per trip of its loop, the next step size at the next trip:
-the same steps, :func:`make_batch_solver`.)
+that finds no such step raises ``mu``. (For pure-JAX dynamics the batch
+solver's sequential search takes one trial per trip of its loop, the next
+step size at the next trip: the same steps, :func:`make_batch_solver`.)
 
 Stopping rule (the status says which rule ended the solve):
 
