@@ -514,14 +514,6 @@ def _machinery(
     carry_K = not (cheap and lean_gains)  # else recomputed in ``finish``
     carry_k = use_boxqp or carry_K  # the box-QP's warm start
     carry_S = noisy or carry_K  # the noise term's value Hessians
-    # The batch solver's sequential line search takes one trial per trip of
-    # the solver's loop (see ``body``), for pure-JAX dynamics: a rejected
-    # trial then costs a backward pass more (on the batched unicycle about
-    # 2.5 trials' time, for 2 % of the iterations); through an MJX step (a
-    # problem with a native model) the expansion it repeats is dearer, and
-    # that case is not measured.
-    staged = (lean and lean_gains and problem.native is None
-              and config.line_search == "sequential")  # fmt: skip
 
     def lin_of(X, U):
         return linearize(
@@ -544,6 +536,12 @@ def _machinery(
     # expansion inside the loop: DDP first call 13.9 -> 102 s, iLQR 0.17 ->
     # 0.55 s a solve; a batch through MJX that way is not measured).
     in_pass = lean and problem.native is None
+    # The batch solver's sequential line search takes one trial per trip of
+    # the solver's loop (see ``body``), where the expansion is in the pass: a
+    # rejected trial then costs a backward pass more (on the batched unicycle
+    # about 2.5 trials' time, for 2 % of the iterations); through an MJX step
+    # the expansion it repeats is dearer, and that case is not measured.
+    staged = in_pass and lean_gains and config.line_search == "sequential"
     terms = {gn: step_terms(problem, gauss_newton if gn else expansion)
              for gn in (False, True)}  # fmt: skip
 
@@ -710,9 +708,10 @@ def _machinery(
             bwd = backward(expansion_at(s), s.U, s.mu, warm(s), sp)
             mu, delta = s.mu, s.delta
             retry = live & ~bwd.ok & (s.mu <= sp.mu_max)
+        new_bwd = live & bwd.ok  # the pass's outputs replace the carried ones
         if carry_S:
             # Re-base the current expected cost on the new S (eq. 8.7, last line).
-            S = jnp.where(live & bwd.ok, bwd.Vxx, s.S)
+            S = jnp.where(new_bwd, bwd.Vxx, s.S)
             P = _noise_psd(problem, S, expansion)
             J_cur = s.cost - s.noise + _noise_term(problem, s.X, s.U, P, params)
         else:
@@ -920,7 +919,6 @@ def _machinery(
         def kept(new, old):  # the scalars of a finished state stay as they are
             return jnp.where(live, new, old)
 
-        new_bwd = live & bwd.ok
         return _State(
             X=X,
             U=U,
