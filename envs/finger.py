@@ -78,6 +78,20 @@ POSTURES = {
 }
 
 
+def joint_ranges(limited: bool = True):
+    """``(lower [3], upper [3])`` joint ranges [rad]; +-inf without limits."""
+    r = np.radians(np.asarray(JOINT_RANGES_DEG))
+    if not limited:
+        r = np.array([[-np.inf, np.inf]] * len(JOINTS))
+    return r[:, 0], r[:, 1]
+
+
+def limit_excess(q, lower, upper):
+    """Angles beyond the ranges ``[..., 3]``: ``q - upper`` above, ``q - lower``
+    below, 0 inside (works on NumPy and JAX arrays)."""
+    return jnp.maximum(q - upper, 0.0) + jnp.minimum(q - lower, 0.0)
+
+
 def moment_arm_matrix(spec: Any = "A", max_forces: Any = None):
     """``(M [3, 7] in metres, flexion positive; F_max [7] in N, name)``.
 
@@ -231,11 +245,21 @@ class FingerTask(TrajOptTask):
                 zip(JOINTS, self.joint_errors(X).tolist(), strict=True)
             ),
             "min_control": float(U.min()),
+            "limit_excess_deg": dict(
+                zip(JOINTS, self.limit_excess_deg(X).tolist(), strict=True)
+            ),
             "peak_tension_N": by_tendon(F.max(axis=0)),
             "min_tension_N": by_tendon(F.min(axis=0)),
             "peak_tension_time_s": by_tendon(F.argmax(axis=0) * dt),
             "final_excursion_mm": by_tendon(1e3 * self.excursions(X)[-1]),
         }
+
+    def limit_excess_deg(self, X) -> np.ndarray:
+        """Largest angle beyond each joint's range over ``X`` [deg] ``[3]`` (0:
+        the range is kept)."""
+        lo, hi = joint_ranges()
+        e = np.asarray(limit_excess(np.asarray(X)[:, :3], lo, hi))
+        return np.degrees(np.abs(e).max(axis=0))
 
     def tensions(self, X) -> np.ndarray:
         """Tendon tensions ``F = F_max act`` [N]: ``[..., 7]``."""
@@ -267,6 +291,7 @@ def finger(
     control_weight: float = 1.0,
     terminal_weight: float = 1000.0,
     terminal_velocity_weight: float = 1.0,
+    limit_weight: float = 1000.0,
     noise_scale: float = 0.1,
     additive_noise: float = 0.0,
 ) -> FingerTask:
@@ -274,7 +299,15 @@ def finger(
 
     Cost (no desired trajectory): running ``1/2 r |u|^2`` with ``u`` the
     normalised tendon commands, terminal ``1/2 w_T |q_T - q*|^2 +
-    1/2 w_v |qd_T|^2``. Noise: motor noise in the commands,
+    1/2 w_v |qd_T|^2``; with ``joint_limits``, at every state (terminal too)
+    also ``1/2 w_L |e(q)|^2``, ``e`` the angles beyond the joint ranges (0
+    inside; crocoddyl's quadratic-barrier activation of a state residual).
+    MuJoCo's limits alone do not hold here: at dt = 5 ms one step of a large
+    tendon force (bone inertias ~1e-6 kg m^2) carries a joint far past its
+    range before the soft limit acts (model A, both flexors at full command
+    for 0.4 s: DIP 733 deg, 155 deg even with solimp 0.9999 and solref 0.01),
+    and without the barrier the optimal flexing leans on the limit (MCP 109.5
+    deg against its 90). Noise: motor noise in the commands,
     ``u + (s u + a) xi`` per step, i.e. noise columns ``dt / tau (s u + a)``
     on the activations (``F = sqrt(dt) / tau diag(s u + a)``).
 
@@ -287,6 +320,8 @@ def finger(
         damping, tau, timestep: joint damping, eq. 8.10 time constant, dt.
         duration: movement time [s]; default the thesis's (0.4 / 0.3 s).
         control_weight, terminal_weight, terminal_velocity_weight: r, w_T, w_v.
+        limit_weight: w_L of the joint-range barrier (used with
+            ``joint_limits``; 0 turns it off).
         noise_scale, additive_noise: s and a of the motor noise.
     """
     if movement not in POSTURES:
@@ -297,6 +332,8 @@ def finger(
         raise ValueError("duration must be positive")
     if not (timestep > 0 and tau > 0):
         raise ValueError(f"timestep and tau must be > 0, got {timestep}, {tau}")
+    if not limit_weight >= 0:
+        raise ValueError(f"limit_weight must be >= 0, got {limit_weight}")
     mj_model = load_finger(
         moment_arms=moment_arms,
         max_forces=max_forces,
@@ -316,12 +353,19 @@ def finger(
     q_goal = jnp.asarray(qT)
     c = np.sqrt(dt) / tau
 
+    lo, hi = joint_ranges(joint_limits)
+
+    def barrier(x, p):  # 1/2 w_L |e(q)|^2, e: the angles beyond the ranges
+        e = limit_excess(x[:3], lo, hi)
+        return 0.5 * p["w_L"] * e @ e
+
     def cost(x, u, t, p):
-        return 0.5 * p["r"] * u @ u
+        return 0.5 * p["r"] * u @ u + barrier(x, p)
 
     def terminal_cost(x, p):
         e = x[:3] - q_goal
-        return 0.5 * (p["w_T"] * e @ e + p["w_v"] * x[3:6] @ x[3:6])
+        posture = 0.5 * (p["w_T"] * e @ e + p["w_v"] * x[3:6] @ x[3:6])
+        return posture + barrier(x, p)
 
     def noise(x, u, t, p):
         return jnp.zeros((13, 7), x.dtype).at[6:].set(c * jnp.diag(p["s"] * u + p["a"]))
@@ -330,6 +374,7 @@ def finger(
         r=control_weight,
         w_T=terminal_weight,
         w_v=terminal_velocity_weight,
+        w_L=limit_weight,
         s=noise_scale,
         a=additive_noise,
     )

@@ -238,6 +238,7 @@ def multistart(
                         "wall_s": wall,
                         "peak_tension_N": info["peak_tension_N"],
                         "joint_errors_rad": info["joint_errors_rad"],
+                        "limit_excess_deg": info["limit_excess_deg"],
                     }
                     records.append(rec)
                     print(
@@ -285,6 +286,12 @@ def _J(rec) -> str:
     return f"{rec['J']:.6g}" if "J" in rec else "-"
 
 
+def _excess(rec) -> str:
+    """The largest angle past a joint's range [deg] (``-``: not recorded)."""
+    e = rec.get("limit_excess_deg")
+    return "-" if e is None else f"{max(e.values()):.2g}"
+
+
 def multistart_markdown(out) -> str:
     """Best and spread of the final costs per task / model / precision / algo,
     every float64 solve, and the recruitment at each model's best solution."""
@@ -309,12 +316,15 @@ def multistart_markdown(out) -> str:
         "plus the motor-noise term 1/2 sum c' S c (eq. 8.7) for iLQG and SDDP, "
         "so only J compares across algorithms. Each precision's own numbers "
         "(float32 solves end where float32 can no longer resolve a decrease, "
-        "status `stalled`); `-`: a record from before J was recorded.",
+        "status `stalled`); `-`: a record from before J was recorded. "
+        "`past range`: the largest angle by which any joint leaves its range "
+        "over the movement [deg] (the cost's joint-range barrier, w_L = 1000).",
         "",
         "| task | model | precision | algo | starts | best objective (start) | "
         "J there | worst objective | spread (worst/best - 1) | statuses | "
-        "FDS peak at best [N] | top three tendons at best |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "past range at best [deg] | FDS peak at best [N] | top three tendons "
+        "at best |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     order = {"ilqr": 0, "ilqg": 1, "ddp": 2, "sddp": 3}
     keys = sorted(
@@ -334,7 +344,7 @@ def multistart_markdown(out) -> str:
         lines.append(
             f"| {key[0]} | {key[1]} | {key[2]} | {key[3]} | {len(group)} | "
             f"{costs.min():.6g} ({b['start']}) | {_J(b)} | {costs.max():.6g} | "
-            f"{costs.max() / costs.min() - 1:.3g} | {statuses} | "
+            f"{costs.max() / costs.min() - 1:.3g} | {statuses} | {_excess(b)} | "
             f"{b['peak_tension_N']['FDS']:.3g} | {' > '.join(_top(b))} |"
         )
     f64 = sorted(
@@ -349,14 +359,14 @@ def multistart_markdown(out) -> str:
         "compilation):",
         "",
         "| task | model | start | algo | objective | J | iterations | status | "
-        "wall [s] | top three tendons |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "past range [deg] | wall [s] | top three tendons |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in f64:
         lines.append(
             f"| {r['task']} | {r['model']} | {r['start']} | {r['algo']} | "
             f"{r['cost']:.6g} | {_J(r)} | {r['iterations']} | {r['status']} | "
-            f"{r['wall_s']:.0f} | {' > '.join(_top(r))} |"
+            f"{_excess(r)} | {r['wall_s']:.0f} | {' > '.join(_top(r))} |"
         )
     lines += [
         "",
@@ -557,16 +567,19 @@ def comparison_markdown(
         "(MJX, 3 hinges with joint limits, 7 fixed tendons, eq. 8.10 tension "
         "dynamics, tau = 0.04 s, dt = 5 ms, joint damping 0.005 N m s/rad, no "
         "gravity). Cost: terminal posture (w_T = 1000) and velocity (w_v = 1) plus "
-        "1/2 |u|^2 on the normalised commands u = F / F_max in [0, 1]; iLQG with "
-        "box-QP, multiplicative motor noise s = 0.1.",
+        "1/2 |u|^2 on the normalised commands u = F / F_max in [0, 1] and the "
+        "joint-range barrier 1/2 w_L |e(q)|^2 at every state (e: the angles past "
+        "the ranges, w_L = 1000; MuJoCo's soft limits alone let a joint through "
+        "at dt = 5 ms); iLQG with box-QP, multiplicative motor noise s = 0.1.",
         "",
     ]
     for task_name in cases:
         lines += [f"## {task_name}", ""]
         lines += [
             "| model | derivatives | iterations | status | time / iteration [ms] | "
-            "MCP err [rad] | PIP err [rad] | DIP err [rad] | min control |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "MCP err [rad] | PIP err [rad] | DIP err [rad] | min control | "
+            "past range [deg] |",
+            "|---|---|---|---|---|---|---|---|---|---|",
         ]
         for model, (_, _, info) in cases[task_name].items():
             rows = [info] + ([compare[task_name][model]] if compare else [])
@@ -576,7 +589,7 @@ def comparison_markdown(
                     f"| {model} | {r['derivatives']} | {r['iterations']} | "
                     f"{r['status']} | {1e3 * r['time_per_iteration_s']:.1f} | "
                     + " | ".join(f"{e[j]:+.2e}" for j in JOINTS)
-                    + f" | {r['min_control']:.3g} |"
+                    + f" | {r['min_control']:.3g} | {_excess(r)} |"
                 )
         lines += ["", "Peak tension [N] (time [ms]) and excursion at the end [mm]:", ""]
         lines += [

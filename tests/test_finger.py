@@ -88,6 +88,60 @@ def test_bad_settings_are_rejected_before_compiling():
         envs.make_task("finger_flex", stiffness=1.0)
 
 
+def test_joint_range_barrier_is_zero_inside_and_quadratic_outside():
+    """1/2 w_L |e(q)|^2 on the angles past the ranges, at every state: its value
+    and gradient against the closed form, 0 inside the ranges and without
+    joint limits; the metric reports the largest excess per joint."""
+    task = finger.finger_flex(limit_weight=250.0)
+    p, prob = task.params, task.problem
+    lo, hi = finger.joint_ranges()
+    u = jnp.full(7, 0.1)
+    ctrl = 0.5 * float(u @ u)
+    x_in = jnp.zeros(13).at[:3].set(0.5 * (lo + hi))
+    assert float(prob.cost(x_in, u, 0, p)) == pytest.approx(ctrl, rel=1e-14)
+    d = np.array([0.03, -0.02, 0.05])  # MCP above, PIP below, DIP above
+    q = np.where(d > 0, hi + d, lo + d)
+    x = x_in.at[:3].set(q)
+    assert float(prob.cost(x, u, 0, p)) == pytest.approx(
+        ctrl + 0.5 * 250.0 * d @ d, rel=1e-12
+    )
+    g = jax.grad(prob.cost)(x, u, 0, p)
+    np.testing.assert_allclose(g[:3], 250.0 * d, rtol=1e-12)
+    np.testing.assert_allclose(g[3:], 0.0)
+    posture = jax.grad(prob.terminal_cost)(x, p)
+    no_barrier = jax.grad(prob.terminal_cost)(x, p | {"w_L": 0.0})
+    np.testing.assert_allclose(posture[:3] - no_barrier[:3], 250.0 * d, rtol=1e-12)
+    free = finger.finger_flex(joint_limits=False)
+    assert float(free.problem.cost(x, u, 0, free.params)) == pytest.approx(ctrl)
+    X = np.stack([np.asarray(x_in), np.asarray(x)])
+    np.testing.assert_allclose(task.limit_excess_deg(X), np.degrees(np.abs(d)))
+    with pytest.raises(ValueError, match="limit_weight"):
+        finger.finger_flex(limit_weight=-1.0)
+
+
+@pytest.mark.parametrize("name", ["flex_A", "flex_B", "tap_A", "tap_B"])
+def test_committed_best_finger_controls_keep_the_joint_ranges(name):
+    """The committed best controls (results/finger), rolled out in native
+    MuJoCo from the task's start, keep every joint within 0.5 deg of its range
+    and reach the target posture within 0.01 rad (without the range barrier
+    the best flexing took the MCP to 109.5 deg against its 90)."""
+    movement, model = name.split("_")
+    root = pathlib.Path(__file__).resolve().parents[1] / "results" / "finger"
+    U = np.load(root / f"best_finger_{name}_float64.npz")["U"]
+    task = finger.finger(movement, moment_arms=model)
+    m = task.mj_model
+    d = mujoco.MjData(m)
+    d.qpos[:] = task.x0[:3]
+    X = [np.concatenate([d.qpos, d.qvel, d.act])]
+    for u in U:
+        d.ctrl[:] = u
+        mujoco.mj_step(m, d)
+        X.append(np.concatenate([d.qpos, d.qvel, d.act]))
+    X = np.array(X)
+    assert task.limit_excess_deg(X).max() < 0.5
+    assert task.terminal_error(X) < 0.01
+
+
 @pytest.mark.parametrize("spec", ["A", "B"])
 def test_sign_conventions_torques_and_excursions(spec):
     task = finger.finger_flex(moment_arms=spec, joint_limits=False)
@@ -388,12 +442,16 @@ def test_study_merges_records_and_keeps_the_lowest_J(tmp_path):
 
 def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
     """The runner's iLQG (native_fd, box-QP, its configured 200 iterations) on
-    the full-length finger_tap, model A, converges near zero cost. Two earlier
+    the full-length finger_tap, model A, from zero commands. Without the
+    joint-range barrier (w_L = 0) it converges near zero cost. Two earlier
     versions of the noisy variants' overshoot test failed here: as a lax.cond
     around the host-callback expansion it deadlocked XLA:CPU, and alone (no
     fallback to the largest decreasing step) it rejected every step and
-    stalled at a cost of 20.3 after 75 iterations. So it runs in a subprocess
-    with a timeout: a hang fails."""
+    stalled at a cost of 20.3 after 75 iterations. With the barrier (the
+    default, w_L = 1000) the iterates reach the MCP's lower limit and slide
+    along it, still descending at the cap (0.0152 measured, where the
+    unbarriered optimum, 0.00458, lies inside the ranges): max_iterations,
+    the range kept. So it runs in a subprocess with a timeout: a hang fails."""
     import subprocess
     import sys
     import textwrap
@@ -410,19 +468,25 @@ def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
                       "algo.derivatives=native_fd"])
         task = envs.make_task("finger_tap", **cfg["task"])
         solver, sp = trajopt.build(cfg["algo"], task)
-        r = solver(jnp.asarray(task.x0), task.initial_controls(jnp.float64),
-                   task.params, sp)
-        print(STATUS_NAMES[int(r.status)], int(r.iterations), float(r.cost))
+        for w in (0.0, task.params["w_L"]):
+            p = task.params | {"w_L": jnp.asarray(w)}
+            r = solver(jnp.asarray(task.x0), task.initial_controls(jnp.float64),
+                       p, sp)
+            print(STATUS_NAMES[int(r.status)], int(r.iterations), float(r.cost),
+                  task.limit_excess_deg(r.X).max())
         """
     )
     out = subprocess.run(
         [sys.executable, "-c", code],
         capture_output=True,
         text=True,
-        timeout=180,
+        timeout=240,
         cwd=pathlib.Path(__file__).resolve().parents[1],
     )
     assert out.returncode == 0, out.stderr[-2000:]
-    status, iterations, cost = out.stdout.split()
-    assert status == "converged", out.stdout
-    assert float(cost) < 0.01, out.stdout  # 0.00458 measured
+    free, barrier = (line.split() for line in out.stdout.strip().splitlines())
+    assert free[0] == "converged", out.stdout
+    assert float(free[2]) < 0.01, out.stdout  # 0.00458 measured
+    assert barrier[0] in ("converged", "max_iterations"), out.stdout
+    assert float(barrier[2]) < 0.05, out.stdout  # 0.0152 measured
+    assert float(barrier[3]) < 0.5, out.stdout  # deg past a range (0.13)

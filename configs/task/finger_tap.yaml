@@ -17,5 +17,6 @@ duration: null                  # null: the thesis's movement time
 control_weight: 1.0             # r: 1/2 r |u|^2, u = tension / max force in [0, 1]
 terminal_weight: 1000.0         # w_T: 1/2 w_T |q_T - q*|^2
 terminal_velocity_weight: 1.0   # w_v: 1/2 w_v |qd_T|^2 (0: the thesis's posture only)
+limit_weight: 1000.0             # w_L: 1/2 w_L |e(q)|^2, e = angles beyond the joint ranges (with joint_limits)
 noise_scale: 0.1                # motor noise u + (s u + a) xi in the commands (ilqg)
 additive_noise: 0.0
