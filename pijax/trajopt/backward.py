@@ -101,12 +101,28 @@ def q_terms(lin_t: Linearization, Vx, Vxx, expansion: Expansion, newton=1.0):
     and M, N, G): 1 for the full expansion, 0 for its Gauss-Newton model.
     """
     A, B = lin_t.fx, lin_t.fu
-    Qx = lin_t.lx + mv(tr(A), Vx)
-    Qu = lin_t.lu + mv(tr(B), Vx)
-    VA, VB = mm(Vxx, A), mm(Vxx, B)
-    Qxx = lin_t.lxx + mm(tr(A), VA)
-    Qux = lin_t.lux + mm(tr(B), VA)
-    Quu = lin_t.luu + mm(tr(B), VB)
+    n = A.shape[0]
+    if A.ndim == 2:  # one problem: F = [A B], three products (F^T V_x, V_xx F
+        # and F^T (V_xx F)) instead of seven, the same sums in the same order:
+        # XLA:CPU makes a kernel of each product, which is most of a small
+        # pass's time (with the update's [k K]^T Q_ux below, one unicycle solve
+        # 8-11 % faster for ilqr and ddp, in one process). With trailing batch
+        # axes the stacked products were 15 % slower (100 batched problems).
+        F = jnp.concatenate([A, B], axis=1)  # [n, n + m]
+        FtV = mv(tr(F), Vx)
+        FtVF = mm(tr(F), mm(Vxx, F))
+        Qx = lin_t.lx + FtV[:n]
+        Qu = lin_t.lu + FtV[n:]
+        Qxx = lin_t.lxx + FtVF[:n, :n]
+        Qux = lin_t.lux + FtVF[n:, :n]
+        Quu = lin_t.luu + FtVF[n:, n:]
+    else:
+        Qx = lin_t.lx + mv(tr(A), Vx)
+        Qu = lin_t.lu + mv(tr(B), Vx)
+        VA, VB = mm(Vxx, A), mm(Vxx, B)
+        Qxx = lin_t.lxx + mm(tr(A), VA)
+        Qux = lin_t.lux + mm(tr(B), VA)
+        Quu = lin_t.luu + mm(tr(B), VB)
     if expansion.dynamics_order >= 2:
         # F, L, Z of eqs 2.44-2.46: sum_j V_x,j times the Hessian of step j.
         w = newton * Vx
@@ -333,17 +349,23 @@ def _pass(
             k, K = -kK[:, 0], -kK[:, 1:]
         # Value update with the same H as the gains (thesis eq. 8.7 for the
         # minimiser of the regularised model; exact also for the box-QP's k).
-        KtQux = mm(tr(K), Qux)
         if use_boxqp:
+            KtQux = mm(tr(K), Qux)
             Hk = mv(H, k)
             Vx_new = Qx + mv(K.T, Hk + Qu) + mv(Qux.T, k)
             Vxx_new = Qxx + quad(K, H, K) + KtQux + KtQux.T
             kHk = jnp.sum(k * Hk)
         else:
             # H k = -Q_u and H K = -Q_ux (eq. 2.91) substituted: the same
-            # update with three products fewer.
-            Vx_new = Qx + mv(tr(Qux), k)
-            Vxx_new = Qxx + KtQux
+            # update with three products fewer; for one problem k^T Q_ux and
+            # K^T Q_ux as one product [k K]^T Q_ux (of the solve's -[k K]).
+            if Qux.ndim == 2:
+                P = mm(tr(kK), Qux)  # [1 + n, n]
+                Vx_new = Qx - P[0]
+                Vxx_new = Qxx - P[1:]
+            else:
+                Vx_new = Qx + mv(tr(Qux), k)
+                Vxx_new = Qxx + mm(tr(K), Qux)
             kHk = -jnp.sum(k * Qu, axis=0)
         Vxx_new = 0.5 * (Vxx_new + tr(Vxx_new))
         dV_new = dV + jnp.stack([jnp.sum(k * Qu, axis=0), 0.5 * kHk])
