@@ -18,7 +18,9 @@ The MJX state is ``x = [qpos (3), qvel (3), act (7)]`` (13-dim, thesis 8.3).
 Tasks (thesis 8.4): ``finger_flex`` from ``(0, 0, pi/10)`` to
 ``(0, pi/2, pi/12)`` in 400 ms and ``finger_tap`` from ``(5pi/6, pi/2, pi/10)``
 to ``(7pi/6, pi/4, pi/12)`` in 300 ms, with a terminal posture cost plus a
-control cost and no desired trajectory. The thesis's first tapping angle is the
+control cost and no desired trajectory, and (not in the thesis) a barrier on
+the angles past the joint ranges, which MuJoCo's soft limits alone do not hold
+at this time step (:func:`finger`). The thesis's first tapping angle is the
 proximal link's absolute orientation; the MCP joint angle is that minus ``pi``
 (so tapping swings the MCP from -30 to +30 deg).
 """
