@@ -318,7 +318,8 @@ def multistart_markdown(out) -> str:
         "(float32 solves end where float32 can no longer resolve a decrease, "
         "status `stalled`); `-`: a record from before J was recorded. "
         "`past range`: the largest angle by which any joint leaves its range "
-        "over the movement [deg] (the cost's joint-range barrier, w_L = 1000).",
+        "over the movement [deg] (the cost's joint-range barrier, "
+        "`task.limit_weight`).",
         "",
         "| task | model | precision | algo | starts | best objective (start) | "
         "J there | worst objective | spread (worst/best - 1) | statuses | "
@@ -550,6 +551,9 @@ def comparison_markdown(
     from envs.finger import JOINTS, TENDONS
 
     starts = {info["start"] for case in cases.values() for _, _, info in case.values()}
+    w_L = {
+        float(t.params["w_L"]) for case in cases.values() for t, _, _ in case.values()
+    }
     best = starts == {BEST_START}
     lines = [
         "# Index finger (thesis ch. 8): iLQG on two moment-arm models",
@@ -569,8 +573,9 @@ def comparison_markdown(
         "gravity). Cost: terminal posture (w_T = 1000) and velocity (w_v = 1) plus "
         "1/2 |u|^2 on the normalised commands u = F / F_max in [0, 1] and the "
         "joint-range barrier 1/2 w_L |e(q)|^2 at every state (e: the angles past "
-        "the ranges, w_L = 1000; MuJoCo's soft limits alone let a joint through "
-        "at dt = 5 ms); iLQG with box-QP, multiplicative motor noise s = 0.1.",
+        f"the ranges, w_L = {', '.join(f'{w:g}' for w in sorted(w_L))}; MuJoCo's "
+        "soft limits alone let a joint through at dt = 5 ms); iLQG with box-QP, "
+        "multiplicative motor noise s = 0.1.",
         "",
     ]
     for task_name in cases:
