@@ -91,7 +91,7 @@ def joint_ranges(limited: bool = True):
 def limit_excess(q, lower, upper):
     """Angles beyond the ranges ``[..., 3]``: ``q - upper`` above, ``q - lower``
     below, 0 inside (works on NumPy and JAX arrays)."""
-    return jnp.maximum(q - upper, 0.0) + jnp.minimum(q - lower, 0.0)
+    return q - jnp.clip(q, lower, upper)
 
 
 def moment_arm_matrix(spec: Any = "A", max_forces: Any = None):

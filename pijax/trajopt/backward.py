@@ -359,7 +359,7 @@ def _pass(
             # H k = -Q_u and H K = -Q_ux (eq. 2.91) substituted: the same
             # update with three products fewer; for one problem k^T Q_ux and
             # K^T Q_ux as one product [k K]^T Q_ux (of the solve's -[k K]).
-            if Qux.ndim == 2:
+            if not batch:
                 P = mm(tr(kK), Qux)  # [1 + n, n]
                 Vx_new = Qx - P[0]
                 Vxx_new = Qxx - P[1:]
