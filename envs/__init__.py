@@ -9,12 +9,9 @@ problems for the model-based solvers.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import inspect
-import io
 import logging
-import sys
 from collections.abc import Callable, Iterable
 from typing import Any
 
@@ -59,22 +56,23 @@ def _signature_keys(fn, drop=()) -> set[str]:
 def quiet_mujoco() -> None:
     """Import MJX with its notices off stdout and route MuJoCo's warnings to logging.
 
+    Checks first that ``mujoco`` and ``mujoco-mjx`` are the same release
+    (:func:`pijax.check_mujoco_versions`; a mismatch raises
+    :class:`pijax.MujocoVersionError`, a ``ValueError`` of one line).
     ``mujoco.mjx`` prints "Failed to import warp" on stdout when the optional
-    Warp backend is missing; MuJoCo's C warnings ("the simulation is
+    Warp backend is missing: :func:`pijax.import_mjx` sends it to the
+    ``pijax`` logger at DEBUG level. MuJoCo's C warnings ("the simulation is
     unstable") would go to stdout and to ``MUJOCO_LOG.TXT`` in the working
-    directory. Both go to the ``envs`` logger instead (instability itself is
+    directory: they go to the ``envs`` logger instead (instability itself is
     detected per roll-out, see :mod:`envs.physics`). Idempotent.
     """
     import mujoco
 
+    from pijax._mujoco import import_mjx
+
     if mujoco.get_mju_user_warning() is None:
         mujoco.set_mju_user_warning(lambda msg: log.debug("MuJoCo: %s", msg))
-    if "mujoco.mjx" not in sys.modules:
-        buf = io.StringIO()
-        with contextlib.redirect_stdout(buf):
-            from mujoco import mjx  # noqa: F401
-        for line in buf.getvalue().splitlines():
-            log.debug("mujoco.mjx: %s", line)
+    import_mjx()
 
 
 def _dmp_settings(kw: dict) -> kinematic.DMPTaskSettings:

@@ -214,13 +214,15 @@ def run(cfg: DictConfig, out_dir: pathlib.Path, prepared=None) -> list[dict[str,
         log.info("%s: final cost %.6g", sub.name, m["final_cost_mean"])
     io.write_json(
         out_dir / "grid.json",
-        {
-            "keys": keys,
-            "points": [list(v) for v in points],
-            "dirs": dirs,
-            "final_cost_mean": [m["final_cost_mean"] for m in metrics],
-            "wall_time_s": res.final.wall_time_s,
-        },
+        io.with_provenance(
+            {
+                "keys": keys,
+                "points": [list(v) for v in points],
+                "dirs": dirs,
+                "final_cost_mean": [m["final_cost_mean"] for m in metrics],
+                "wall_time_s": res.final.wall_time_s,
+            }
+        ),
     )
     return metrics
 

@@ -117,6 +117,29 @@ def write_json(path, data: dict) -> None:
     _atomic_write(path, lambda fh: fh.write(payload))
 
 
+def with_provenance(metrics: dict, precision: str | None = None) -> dict:
+    """Add ``versions``, ``devices`` and ``precision`` to ``metrics`` (in place).
+
+    The keys of :func:`pijax.provenance.provenance` (library versions and the
+    source commit, the JAX devices used, the float precision); a key that
+    ``metrics`` already has is kept (trajopt's own ``precision``).
+
+    Args:
+        metrics: the dict to be written as ``metrics.json``.
+        precision: ``"float32"`` / ``"float64"``; ``None``: ``metrics``'s own
+            ``precision``, else JAX's current default float.
+
+    Returns:
+        ``metrics`` itself, so ``write_json(path, with_provenance(m))`` reads.
+    """
+    from pijax.provenance import provenance
+
+    precision = precision if precision is not None else metrics.get("precision")
+    for key, value in provenance(precision).items():
+        metrics.setdefault(key, value)
+    return metrics
+
+
 def write_npz(path, **arrays) -> None:
     """Write arrays to ``.npz`` atomically."""
     _atomic_write(path, lambda fh: np.savez(fh, **arrays))

@@ -298,7 +298,7 @@ def write_results(cfg: dict, out_dir: pathlib.Path, task, learner, res) -> dict:
         theta=final_theta,
         curve=curve,
     )
-    io.write_json(out_dir / "metrics.json", metrics)
+    io.write_json(out_dir / "metrics.json", io.with_provenance(metrics))
 
     label = f"{cfg['algo']['name']} ({n_runs} runs)"
     mean = curve.mean(0)

@@ -1,7 +1,11 @@
 """pijax: batched path-integral and DDP trajectory optimisation in JAX.
 
 Importing pijax sets ``XLA_FLAGS=--xla_cpu_use_fusion_emitters=false`` unless
-the user set ``XLA_FLAGS`` (see :mod:`pijax._xla`).
+the user set ``XLA_FLAGS`` (see :mod:`pijax._xla`). It does not import MJX:
+``pijax.import_mjx()`` does, after ``pijax.check_mujoco_versions()``, without
+MJX's "Failed to import warp" notices (see :mod:`pijax._mujoco`); an import hook
+keeps a later plain ``from mujoco import mjx`` quiet too.
+``pijax.provenance.provenance()`` records versions, devices and precision.
 """
 
 from pijax import (
@@ -9,8 +13,11 @@ from pijax import (
     dmp,
     mppi,
     pi_control,
+    provenance,
     trajopt,
 )
+from pijax._mujoco import MujocoVersionError, import_mjx, install_quiet_warp_import
+from pijax._mujoco import check_versions as check_mujoco_versions
 from pijax.dmp import (
     DMPConfig,
     DMPTrajectory,
@@ -89,6 +96,8 @@ from pijax.trajopt import (  # noqa: E402
 )
 
 __version__ = "0.1.0"
+
+install_quiet_warp_import()  # a later plain `from mujoco import mjx` prints nothing
 
 __all__ = [
     # DMPs (thesis 6.1): dmp.rollout, dmp.fit, dmp.rhythmic_rollout, ...
@@ -178,4 +187,9 @@ __all__ = [
     "control_cost",
     "noiseless_cost",
     "trajectory_cost",
+    # the environment: MuJoCo / MJX version pair, quiet MJX import, provenance
+    "MujocoVersionError",
+    "check_mujoco_versions",
+    "import_mjx",
+    "provenance",
 ]
