@@ -1,7 +1,10 @@
 # Root config of `pijax-run` / `python -m experiments.run`.
 defaults:
-  - task: viapoint_ndof
+  # the algorithm first, so that a task can pick its own default algorithm
+  # (the trajopt tasks: `override /algo@_global_.algo: ilqg`); algo=... on the
+  # command line wins over both
   - algo: pi2
+  - task: viapoint_ndof
   # per-(algorithm, task) tuned values: configs/tuned/<algo>_<task>.yaml, when
   # one exists (the thesis tuned exploration and learning rates per task)
   - optional tuned: ${algo}_${task}

@@ -133,7 +133,7 @@ def reproduce(
     }
     if name == "door":
         metrics["gain_cost_curve"] = terms["gain"].mean(1)
-    io.write_json(out / f"{name}_metrics.json", metrics)
+    io.write_json(out / f"{name}_metrics.json", io.with_provenance(metrics))
     return metrics
 
 

@@ -693,7 +693,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from envs.finger import closed_loop_study
-    from experiments.io import write_json
+    from experiments.io import with_provenance, write_json
 
     jax.config.update("jax_enable_x64", args.precision == "float64")
     out = pathlib.Path(args.out)
@@ -769,7 +769,7 @@ def main(argv=None) -> int:
         for task_name in cases
     }
     metrics["wall_time_s"] = wall
-    write_json(out / "metrics.json", metrics)
+    write_json(out / "metrics.json", with_provenance(metrics))
     md = comparison_markdown(
         cases, studies, compare if args.compare else {}, wall, args.rollouts
     )

@@ -413,13 +413,15 @@ def main(argv=None) -> None:
         write_animation(out / "gap_jump_before_after.gif", gif, fps=3)
     io.write_json(
         out / "metrics.json",
-        {
-            "runs": a.runs,
-            "seed": a.seed,
-            "demonstration": demo,
-            "algorithms": report,
-            "rendered": rendered,
-        },
+        io.with_provenance(
+            {
+                "runs": a.runs,
+                "seed": a.seed,
+                "demonstration": demo,
+                "algorithms": report,
+                "rendered": rendered,
+            }
+        ),
     )
     print(f"demonstration: {demo}")
     print(f"wrote {out}")

@@ -21,32 +21,38 @@ import pijax  # noqa: F401  (XLA flags before any JAX computation)
 log = logging.getLogger("pijax")
 
 
+def _given(cfg: dict, keys, renames=None) -> dict:
+    """``{library name: cfg[key]}`` for the keys present and not null: an absent
+    key takes the library's own default (one source per default,
+    :mod:`experiments.schema`)."""
+    renames = renames or {}
+    return {renames.get(k, k): cfg[k] for k in keys if cfg.get(k) is not None}
+
+
+_PC_CONFIG = ("mode", "state_dependent_G", "risk_sensitive", "plan_weights")
+_PC_CONFIG += ("knot_spacing", "covariance")
+_PC_PARAMS = ("gamma", "h", "ess", "decay", "cov_rate")
+
+
 def settings(cfg: dict):
-    """Validate an ``algo=pi_control`` config: ``(PIControlConfig, params, iters)``."""
+    """Validate an ``algo=pi_control`` config: ``(PIControlConfig, params, iters)``.
+
+    Keys left out (or null) take the library's defaults; ``gamma: null`` is
+    risk neutral (infinite gamma)."""
     from pijax import pi_control as pc
 
     config = pc.PIControlConfig(
-        n_samples=int(cfg["samples"]),
-        mode=str(cfg.get("mode", "iterative")),
-        state_dependent_G=bool(cfg.get("state_dependent_G", True)),
-        risk_sensitive=bool(cfg.get("risk_sensitive", False)),
-        plan_weights=str(cfg.get("plan_weights", "path")),
-        knot_spacing=int(cfg.get("knot_spacing", 0)),
-        covariance=str(cfg.get("covariance", "fixed")),
+        **_given(cfg, ("samples", *_PC_CONFIG), {"samples": "n_samples"})
     )
-    gamma = cfg.get("gamma")
-    gamma = float("inf") if gamma is None else float(gamma)
-    params = pc.pi_control_params(
-        float(cfg["lam"]),
-        gamma,
-        float(cfg.get("h", 0.0)),
-        float(cfg.get("ess", 0.0)),
-        float(cfg.get("decay", 1.0)),
-        float(cfg.get("cov_rate", 0.0)),
-    )
-    iterations = int(cfg.get("iterations", 100))
-    if iterations < 1:
-        raise ValueError(f"iterations must be >= 1, got {iterations}")
+    params = pc.pi_control_params(float(cfg["lam"]), **_given(cfg, _PC_PARAMS))
+    iterations = cfg.get("iterations")
+    iterations = pc.ITERATIONS if iterations is None else iterations
+    if (
+        isinstance(iterations, bool)
+        or not isinstance(iterations, int)
+        or iterations < 1
+    ):
+        raise ValueError(f"algo.iterations must be an integer >= 1, got {iterations!r}")
     return config, params, iterations
 
 
@@ -72,9 +78,9 @@ def run(cfg, out_dir) -> dict:
     """Optimise the configured task with path-integral control; write results."""
     import envs
     from experiments import task_metrics
-    from experiments.io import write_json, write_npz
+    from experiments.io import with_provenance, write_json, write_npz
     from experiments.trajopt import _plain, plot_cost, plot_trajectories, timed
-    from pijax.trajopt.problem import rollout
+    from pijax.trajopt.problem import rollout, trajectory_cost
 
     plain = _plain(cfg)
     out_dir = pathlib.Path(out_dir)
@@ -88,11 +94,18 @@ def run(cfg, out_dir) -> dict:
     solve = jax.jit(ctl.solve, static_argnums=4)
     (state, info), compile_s, wall_s = timed(solve, key, x0, U0, params, iterations)
     X = np.asarray(rollout(task.problem, x0, state.U, task.params))
-    history = np.concatenate([[float(info.cost[0])], np.asarray(info.cost)])
+    # the deterministic cost of the initial controls, then after each iteration
+    initial = float(
+        trajectory_cost(
+            task.problem, rollout(task.problem, x0, U0, task.params), U0, task.params
+        )
+    )
+    history = np.concatenate([[initial], np.asarray(info.cost)])
     metrics = {
         "task": task_cfg["name"],
         "algo": "pi_control",
         "final_cost": float(info.cost[-1]),
+        "initial_cost": initial,
         "iterations": iterations,
         "rollouts": iterations * ctl.config.n_samples,
         "converged": None,
@@ -114,7 +127,7 @@ def run(cfg, out_dir) -> dict:
         out_dir / "trajectories.png", task, _Result(X, np.asarray(state.U))
     )
     plot_cost(out_dir / "cost.png", history, f"{task_cfg['name']} / pi_control")
-    write_json(out_dir / "metrics.json", metrics)
+    write_json(out_dir / "metrics.json", with_provenance(metrics))
     log.info(
         "%s / pi_control: cost %.6g after %d iterations x %d samples (%.2f s)",
         metrics["task"],
@@ -131,18 +144,9 @@ def mppi_settings(cfg: dict):
     steps)`` (``steps``: closed-loop steps, None for the task's horizon)."""
     from pijax import mppi
 
-    config = mppi.MPPIConfig(
-        n_samples=int(cfg["samples"]),
-        iterations=int(cfg.get("iterations", 1)),
-        smoothing=int(cfg.get("smoothing", 0)),
-        knot_spacing=int(cfg.get("knot_spacing", 0)),
-    )
-    params = mppi.mppi_params(
-        cfg["noise"],
-        float(cfg.get("lam", 1.0)),
-        float(cfg.get("ess", 0.0)),
-        float(cfg.get("h", 0.0)),
-    )
+    keys = ("samples", "iterations", "smoothing", "knot_spacing")
+    config = mppi.MPPIConfig(**_given(cfg, keys, {"samples": "n_samples"}))
+    params = mppi.mppi_params(cfg["noise"], **_given(cfg, ("lam", "ess", "h")))
     horizon = int(cfg["horizon"])
     steps = cfg.get("steps")
     if horizon < 1 or (steps is not None and int(steps) < 1):
@@ -174,9 +178,9 @@ def run_mppi(cfg, out_dir) -> dict:
     steps unless ``algo.steps``); the cost is the task's cost of the executed
     trajectory."""
     import envs
-    from experiments.io import write_json, write_npz
+    from experiments.io import with_provenance, write_json, write_npz
     from experiments.trajopt import _plain, plot_trajectories, timed
-    from pijax.trajopt.problem import trajectory_cost
+    from pijax.trajopt.problem import rollout, trajectory_cost
 
     plain = _plain(cfg)
     out_dir = pathlib.Path(out_dir)
@@ -198,11 +202,16 @@ def run_mppi(cfg, out_dir) -> dict:
 
         full = dataclasses.replace(full, horizon=n_steps)
     cost = float(trajectory_cost(full, res.X, res.U, task.params))
+    idle = jnp.zeros((n_steps, full.n_control), dtype)  # doing nothing, for comparison
+    initial = float(
+        trajectory_cost(full, rollout(full, x0, idle, task.params), idle, task.params)
+    )
     rollout_steps = n_steps * ctl.config.iterations * ctl.config.n_samples * horizon
     metrics = {
         "task": task_cfg["name"],
         "algo": "mppi",
         "final_cost": cost,
+        "initial_cost": initial,
         "closed_loop_steps": n_steps,
         "planning_horizon": horizon,
         "rollouts": n_steps * ctl.config.iterations * ctl.config.n_samples,
@@ -223,7 +232,7 @@ def run_mppi(cfg, out_dir) -> dict:
     }
     write_npz(out_dir / "result.npz", X=X, U=U)
     plot_trajectories(out_dir / "trajectories.png", task, _Result(X, U))
-    write_json(out_dir / "metrics.json", metrics)
+    write_json(out_dir / "metrics.json", with_provenance(metrics))
     log.info(
         "%s / mppi: closed-loop cost %.6g over %d steps x %d samples (%.2f s)",
         metrics["task"],

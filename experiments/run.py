@@ -33,7 +33,7 @@ import sys
 import hydra  # noqa: E402
 from omegaconf import DictConfig, OmegaConf  # noqa: E402
 
-import pijax  # noqa: F401  (sets XLA_FLAGS before any JAX computation)
+import pijax  # first: sets XLA_FLAGS before any JAX computation
 
 log = logging.getLogger("pijax")
 logging.getLogger("jax._src.xla_bridge").setLevel(
@@ -89,12 +89,29 @@ def _defaults(task_name: str, algo_name: str) -> dict:
             raise ValueError(f"{group} {path.stem!r} has no config file {path}")
     root = OmegaConf.to_container(OmegaConf.load(CONFIGS / "config.yaml"))
     root = {k: v for k, v in root.items() if k not in ("defaults", "hydra")}
-    groups = {g: OmegaConf.load(p) for g, p in files.items()}
+    groups = {g: _group_file(g, p) for g, p in files.items()}
     tuned = CONFIGS / "tuned" / f"{algo_name}_{task_name}.yaml"
     if tuned.is_file():
         groups["algo"] = OmegaConf.merge(groups["algo"], OmegaConf.load(tuned))
     groups = {g: OmegaConf.to_container(c) for g, c in groups.items()}
     return OmegaConf.to_container(OmegaConf.create({**root, **groups}), resolve=True)
+
+
+def _group_file(group: str, path: pathlib.Path):
+    """A group's config file with its defaults list applied: the base nodes it
+    names in its own group (``configs/algo/_solver.yaml``, generated from the
+    library by :mod:`experiments.schema`) under the file's own keys. Entries
+    that choose another group's option (a task's ``override /algo...``) only
+    pick the algorithm and add no keys here."""
+    cfg = OmegaConf.load(path)
+    entries = cfg.pop("defaults", None) or []
+    merged = OmegaConf.create()
+    for entry in entries:
+        if isinstance(entry, str) and entry != "_self_":
+            merged = OmegaConf.merge(
+                merged, _group_file(group, path.parent / f"{entry}.yaml")
+            )
+    return OmegaConf.merge(merged, cfg)
 
 
 def _is_number(v) -> bool:
@@ -440,6 +457,9 @@ def preflight(argv: list[str]) -> int:
 
     x64 = bool(jax.config.jax_enable_x64)  # restored: each job sets its own
     try:
+        # a mismatched MuJoCo / MJX pair breaks every MJX path deep inside
+        # mjx.put_model: refuse it here, naming both versions and the fix
+        pijax.check_mujoco_versions()
         with initialize_config_dir(str(CONFIGS), version_base=None, job_name="run"):
             multirun, jobs = _job_overrides(args, config_name)
             for num, overrides in enumerate(jobs):

@@ -42,12 +42,13 @@ def timed(fn, *args):
     return out, first, time.perf_counter() - t0
 
 
-def settings(cfg: dict, bounded: bool = True):
+def settings(cfg: dict):
     """Forward an ``algo`` config to the library: ``(SolverConfig, SolverParams)``.
 
     The library validates (:class:`~pijax.trajopt.SolverConfig`,
     :func:`~pijax.trajopt.solver_params`); a missing or null key takes the
-    library's default, ``box`` defaults to ``boxqp`` on bounded tasks.
+    library's default (``derivatives`` and ``box`` null: chosen for the task's
+    problem by :meth:`~pijax.trajopt.SolverConfig.for_problem`).
 
     Raises:
         ValueError: one line naming the bad key and its valid range.
@@ -55,7 +56,6 @@ def settings(cfg: dict, bounded: bool = True):
     from pijax.trajopt import SolverConfig, solver_params
 
     static = {k: cfg[k] for k in _STATIC if cfg.get(k) is not None}
-    static.setdefault("box", "boxqp" if bounded else "none")
     config = SolverConfig(variant=cfg["name"], **static)
     numbers = {k: cfg[k] for k in _NUMBERS if cfg.get(k) is not None}
     return config, solver_params(**numbers)
@@ -68,9 +68,13 @@ def build(cfg: dict, task):
     problem = getattr(task, "problem", None)
     if problem is None:
         raise ValueError(f"algorithm {cfg['name']!r} needs a trajopt task")
-    config, params = settings(cfg, problem.bounded)
+    config, params = settings(cfg)
+    config = config.for_problem(problem)
     if config.box != "none" and not problem.bounded:
-        raise ValueError(f"box={config.box!r} needs a task with control bounds")
+        raise ValueError(
+            f"algo.box={config.box!r} needs a task with control bounds "
+            "(this task has none: algo.box=none or leave it null)"
+        )
     return make_solver(problem, config), params
 
 
@@ -132,7 +136,7 @@ def run(cfg, out_dir) -> dict:
     """
     import envs
     from experiments import task_metrics
-    from experiments.io import write_json, write_npz
+    from experiments.io import with_provenance, write_json, write_npz
     from pijax.trajopt import STATUS_NAMES
 
     plain = _plain(cfg)
@@ -143,6 +147,7 @@ def run(cfg, out_dir) -> dict:
     task_cfg, algo_cfg = dict(plain["task"]), dict(plain["algo"])
     task = envs.make_task(task_cfg["name"], **task_cfg)
     solver, sp = build(algo_cfg, task)
+    resolved = settings(algo_cfg)[0].for_problem(task.problem)  # what "auto" chose
     dtype = jnp.result_type(float)
     x0 = jnp.asarray(task.x0, dtype)
     U0 = task.initial_controls(dtype)
@@ -160,6 +165,8 @@ def run(cfg, out_dir) -> dict:
         "iterations": iterations,
         "converged": status == 0,
         "precision": jnp.dtype(dtype).name,
+        "derivatives": resolved.derivatives,
+        "box": resolved.box,
         "status": STATUS_NAMES[status],
         "wall_time_s": wall_s,
         "compile_and_first_solve_s": compile_s,
@@ -175,7 +182,7 @@ def run(cfg, out_dir) -> dict:
     write_npz(out_dir / "result.npz", X=X, U=np.asarray(res.U), k=res.k, K=res.K)
     plot_trajectories(out_dir / "trajectories.png", task, res)
     plot_cost(out_dir / "cost.png", history, f"{task_cfg['name']} / {algo_cfg['name']}")
-    write_json(out_dir / "metrics.json", metrics)
+    write_json(out_dir / "metrics.json", with_provenance(metrics))
     log.info(
         "%s / %s: cost %.6g after %d iterations (%s, %.3f s) -> %s",
         metrics["task"],

@@ -100,6 +100,10 @@ COVARIANCES = ("fixed", "adapted")
 MAX_CONDITION = 1e6
 
 
+# Updates of ``solve`` unless told (each draws ``n_samples`` trajectories).
+ITERATIONS = 100
+
+
 @dataclasses.dataclass(frozen=True)
 class PIControlConfig:
     """Static settings.
@@ -682,7 +686,7 @@ def make_pi_control(
         new = PIControlState(U_new, V_new, key, state.iteration + 1, C)
         return new, info
 
-    def solve(key, x_init, U0, params: PIControlParams, iterations: int):
+    def solve(key, x_init, U0, params: PIControlParams, iterations: int = ITERATIONS):
         """``iterations`` updates from ``U0`` via ``lax.scan``; returns
         ``(state, info stacked over iterations)``. In passive mode every
         iteration re-estimates from samples of the diffusion around ``U0``

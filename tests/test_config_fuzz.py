@@ -71,7 +71,10 @@ def _leaves(prefix: str, node) -> list[str]:
 
 
 def _keys(group: str, name: str) -> list[str]:
-    raw = OmegaConf.to_container(OmegaConf.load(CONFIGS / group / f"{name}.yaml"))
+    from experiments.run import _group_file
+
+    # the file with the base nodes its defaults list names (configs/algo/_*.yaml)
+    raw = OmegaConf.to_container(_group_file(group, CONFIGS / group / f"{name}.yaml"))
     return _leaves(group, raw)
 
 

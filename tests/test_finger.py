@@ -441,17 +441,21 @@ def test_study_merges_records_and_keeps_the_lowest_J(tmp_path):
 
 
 def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
-    """The runner's iLQG (native_fd, box-QP, its configured 200 iterations) on
-    the full-length finger_tap, model A, from zero commands. Without the
-    joint-range barrier (w_L = 0) it converges near zero cost. Two earlier
-    versions of the noisy variants' overshoot test failed here: as a lax.cond
-    around the host-callback expansion it deadlocked XLA:CPU, and alone (no
-    fallback to the largest decreasing step) it rejected every step and
-    stalled at a cost of 20.3 after 75 iterations. With the barrier (the
-    default, w_L = 1000) the iterates reach the MCP's lower limit and slide
-    along it, still descending at the cap (0.0152 measured, where the
-    unbarriered optimum, 0.00458, lies inside the ranges): max_iterations,
-    the range kept. So it runs in a subprocess with a timeout: a hang fails."""
+    """The runner's iLQG (native_fd, box-QP, the library's 1000-iteration cap)
+    on the full-length finger_tap, model A, from zero commands. With the
+    joint-range barrier (the default, w_L = 1000) it converges (certified)
+    near zero cost inside the ranges: 652 iterations, J 0.004579, measured with
+    MuJoCo / MJX 4.2.0. Without the barrier (w_L = 0) MuJoCo's own soft joint
+    limits alone shape the problem; under the older MuJoCo / MJX pair of the
+    earlier stops it converged at 0.00458, under 4.2.0 the iterates cycle
+    between J 0.004512 and 0.004541 (4000 iterations measured, max |Q_u|
+    1.7e-3 at the end, never the certificate), so that case is held to its
+    cost after its old 200-iteration cap (0.00452 measured), not to a status.
+    Two earlier versions of the noisy variants' overshoot test failed here: as
+    a lax.cond around the host-callback expansion it deadlocked XLA:CPU, and
+    alone (no fallback to the largest decreasing step) it rejected every step
+    and stalled at a cost of 20.3 after 75 iterations. So it runs in a
+    subprocess with a timeout: a hang fails."""
     import subprocess
     import sys
     import textwrap
@@ -464,12 +468,12 @@ def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
         from experiments import trajopt
         from experiments.finger import compose
         from pijax.trajopt import STATUS_NAMES
-        cfg = compose("finger_tap", ["task.moment_arms=A",
-                      "algo.derivatives=native_fd"])
-        task = envs.make_task("finger_tap", **cfg["task"])
-        solver, sp = trajopt.build(cfg["algo"], task)
-        for w in (0.0, task.params["w_L"]):
-            p = task.params | {"w_L": jnp.asarray(w)}
+        for w, cap in ((0.0, ["algo.max_iterations=200"]), (None, [])):
+            cfg = compose("finger_tap", ["task.moment_arms=A",
+                          "algo.derivatives=native_fd", *cap])
+            task = envs.make_task("finger_tap", **cfg["task"])
+            solver, sp = trajopt.build(cfg["algo"], task)
+            p = task.params if w is None else task.params | {"w_L": jnp.asarray(w)}
             r = solver(jnp.asarray(task.x0), task.initial_controls(jnp.float64),
                        p, sp)
             print(STATUS_NAMES[int(r.status)], int(r.iterations), float(r.cost),
@@ -485,8 +489,8 @@ def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
     )
     assert out.returncode == 0, out.stderr[-2000:]
     free, barrier = (line.split() for line in out.stdout.strip().splitlines())
-    assert free[0] == "converged", out.stdout
-    assert float(free[2]) < 0.01, out.stdout  # 0.00458 measured
-    assert barrier[0] in ("converged", "max_iterations"), out.stdout
-    assert float(barrier[2]) < 0.05, out.stdout  # 0.0152 measured
-    assert float(barrier[3]) < 0.5, out.stdout  # deg past a range (0.13)
+    assert free[0] in ("converged", "max_iterations"), out.stdout
+    assert float(free[2]) < 0.01, out.stdout  # 0.00452 measured
+    assert barrier[0] == "converged", out.stdout
+    assert float(barrier[2]) < 0.01, out.stdout  # 0.004579 measured
+    assert float(barrier[3]) < 0.5, out.stdout  # deg past a range (0.0 measured)

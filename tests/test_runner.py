@@ -164,3 +164,41 @@ def test_multirun_of_three_algorithms_keeps_every_job_in_its_own_folder(tmp_path
         assert folder.relative_to(sweep).parts[:2] == ("reach_1dof", algo)
         assert (folder / ".hydra" / "config.yaml").exists()
         assert (folder / "learning_curve.png").exists()
+
+
+def test_a_mismatched_mujoco_mjx_install_is_refused_in_one_line(tmp_path):
+    """Issue 28: mujoco 4.2 beside mujoco-mjx 3.17 failed deep in mjx.put_model
+    with an AttributeError. A distribution record of mjx 3.17 ahead on the path
+    (what importlib.metadata reads first) must give exit 2, one line naming both
+    versions and the fix, and no run dir."""
+    import importlib.metadata as md
+
+    fake = tmp_path / "site"
+    info = fake / "mujoco_mjx-3.17.0.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text(
+        "Metadata-Version: 2.1\nName: mujoco-mjx\nVersion: 3.17.0\n"
+    )
+    out = tmp_path / "run"
+    env = dict(os.environ, PYTHONPATH=f"{fake}{os.pathsep}{ROOT}")
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "experiments.run",
+            "task=pendulum",
+            "algo=ilqr",
+            f"hydra.run.dir={out}",
+        ],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr
+    assert md.version("mujoco") in lines[0] and "3.17.0" in lines[0]
+    assert "pip install" in lines[0]
+    assert not out.exists()

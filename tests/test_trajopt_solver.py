@@ -784,13 +784,11 @@ def test_stepwise_expansion_pass_equals_the_pass_on_stored_derivatives():
 
 
 def test_model_based_algorithms_default_to_float64():
-    from omegaconf import OmegaConf
-
-    from experiments.run import CONFIGS
+    from experiments.repro.configs import composed
     from experiments.trajopt import float64
 
     for name in ("ilqr", "ilqg", "ddp", "sddp"):
-        algo = OmegaConf.to_container(OmegaConf.load(CONFIGS / "algo" / f"{name}.yaml"))
+        algo = composed(["task=pendulum", f"algo={name}"])["algo"]
         assert float64({"x64": False, "algo": algo}), name
         assert not float64({"x64": False, "algo": {**algo, "x64": False}}), name
         assert float64({"x64": True, "algo": {**algo, "x64": False}}), name
@@ -875,3 +873,41 @@ def test_overshoot_test_leaves_noise_free_variants_and_batches_alone():
         np.testing.assert_allclose(out.U[i], single.U, atol=1e-8)
         assert int(batch.status[i]) == int(out.status[i]) == int(single.status)
     assert int(batch.status[0]) == CONVERGED
+
+
+def test_auto_derivatives_and_box_follow_the_problem():
+    """SolverConfig's defaults (derivatives="auto", box="auto") resolve per
+    problem: pure-JAX dynamics -> autodiff, an MJX step with a native model ->
+    MuJoCo's finite differences on CPU (first or second order by variant), an
+    RK4 model (which mjd_transitionFD refuses) -> mjx_autodiff; the box-QP only
+    where the controls are bounded. Explicit settings are kept."""
+    from pijax.trajopt import NativeModel
+
+    assert jax.default_backend() == "cpu"
+    free = unicycle().problem
+    mj = pendulum().problem
+    assert free.native is None and not free.bounded
+    assert mj.native is not None and mj.bounded
+    rk4_model = mj.native.model.__copy__()
+    rk4_model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    rk4 = dataclasses.replace(mj, native=NativeModel(rk4_model))
+    expect = {
+        ("ilqr", "free"): ("autodiff", "none"),
+        ("ddp", "free"): ("autodiff", "none"),
+        ("ilqr", "mj"): ("native_fd", "boxqp"),
+        ("ilqg", "mj"): ("native_fd", "boxqp"),
+        ("ddp", "mj"): ("native_fd2", "boxqp"),
+        ("sddp", "mj"): ("native_fd2", "boxqp"),
+        ("ilqr", "rk4"): ("mjx_autodiff", "boxqp"),
+        ("ddp", "rk4"): ("mjx_autodiff", "boxqp"),
+    }
+    problems = {"free": free, "mj": mj, "rk4": rk4}
+    for (variant, name), (derivatives, box) in expect.items():
+        cfg = SolverConfig(variant).for_problem(problems[name])
+        assert (cfg.derivatives, cfg.box) == (derivatives, box), (variant, name)
+    kept = SolverConfig("ilqr", derivatives="autodiff", box="clamp_step")
+    assert kept.for_problem(mj) == kept
+    with pytest.raises(ValueError, match="valid: auto, none, boxqp, clamp_step"):
+        SolverConfig(box="clamp")
+    with pytest.raises(ValueError, match="box='boxqp' needs a problem with control"):
+        make_solver(free, SolverConfig(box="boxqp"))

@@ -1,4 +1,8 @@
 # MJX cart-pole swing-up (envs/assets/cartpole.xml), |force| <= 10.
+defaults:
+  # the default algorithm of this task: iLQG, the thesis's method of chapter 8 (algo=... chooses another)
+  - override /algo@_global_.algo: ilqg
+
 name: cartpole
 updates: 1              # unused by trajopt (the root config interpolates it)
 horizon: 200            # steps of dt = 0.02 s

@@ -1,7 +1,11 @@
 # crocoddyl's unicycle (ActionModelUnicycle), the anchor of benchmarks/trajopt_crocoddyl.py:
-# x = [x, y, theta], u = [v, w], dt = 0.1, no control bounds, pure-JAX dynamics.
-# It has no MuJoCo model and no bounds, so solve it with autodiff derivatives and
-# no box:  pijax-run task=unicycle algo=ilqr algo.box=none algo.derivatives=autodiff
+# x = [x, y, theta], u = [v, w], dt = 0.1, no control bounds, pure-JAX dynamics
+# (so the solvers default to autodiff derivatives and no box: algo.derivatives=auto,
+# algo.box=auto).
+defaults:
+  # the default algorithm of this task: crocoddyl's benchmark anchor; no noise model (algo=... chooses another)
+  - override /algo@_global_.algo: ilqr
+
 name: unicycle
 updates: 1              # unused by trajopt (the root config interpolates it)
 horizon: 100            # steps of dt = 0.1 s

@@ -104,6 +104,7 @@ VARIANTS: dict[str, Expansion] = {
 # steps).
 _CURVATURE = 0.9
 BOX_MODES = ("none", "boxqp", "clamp_step")
+AUTO = "auto"  # derivatives / box chosen for the problem (SolverConfig.for_problem)
 LINE_SEARCHES = ("sequential", "parallel")
 
 CONVERGED, MAX_ITERATIONS, DIVERGED, STALLED, INFEASIBLE_BOX = 0, 1, 2, 3, 4
@@ -124,16 +125,40 @@ def _check_int(name: str, value, low: int, optional: bool = False) -> None:
         raise ValueError(f"{name} must be {either}an integer >= {low} (got {value!r})")
 
 
+def _native_fd_supports(problem: Problem) -> bool:
+    """Whether ``mjd_transitionFD`` takes the problem's native model (it refuses
+    the RK4 integrator)."""
+    import mujoco
+
+    integrator = int(problem.native.model.opt.integrator)
+    return integrator != int(mujoco.mjtIntegrator.mjINT_RK4)
+
+
 @dataclasses.dataclass(frozen=True)
 class SolverConfig:
     """Static solver settings (hashable; changing one recompiles).
 
     Attributes:
         variant: ``"ilqr" | "ilqg" | "ddp" | "sddp"`` (thesis Table 2.1).
-        derivatives: ``"autodiff" | "mjx_autodiff" | "native_fd" | "native_fd2"``.
+        derivatives: ``"autodiff" | "mjx_autodiff" | "native_fd" | "native_fd2"``,
+            or ``"auto"`` (the default): follow the problem
+            (:meth:`for_problem`): ``"autodiff"`` for pure-JAX dynamics; for a
+            problem with a native MuJoCo model (an MJX step) on a CPU backend,
+            MuJoCo's finite differences, ``"native_fd"`` (``mjd_transitionFD``)
+            for the first-order variants and ``"native_fd2"`` for DDP / SDDP
+            (second-order dynamics terms; compile and one solve of a swing-up
+            take 0.6-0.7x ``"mjx_autodiff"``'s time at the same optimum, whose
+            compilation is dear and whose solves are faster afterwards: pick it
+            for many solves of one problem), and on an
+            accelerator or for a model whose integrator MuJoCo's finite
+            differences refuse (RK4) ``"mjx_autodiff"``.
         box: ``"none"``, ``"boxqp"`` (projected Newton in the backward pass) or
-            ``"clamp_step"`` (thesis Table 8.1 step-size reduction).
-        max_iterations: iteration cap (also the cost-history length).
+            ``"clamp_step"`` (thesis Table 8.1 step-size reduction), or
+            ``"auto"`` (the default): ``"boxqp"`` for a problem with control
+            bounds, ``"none"`` without.
+        max_iterations: iteration cap (also the cost-history length). 1000 by
+            default: Gauss-Newton (iLQR, iLQG) converges linearly and the
+            swing-ups need several hundred iterations (pendulum iLQR ~760).
         eig_fix: apply the thesis's eigenvalue fix of ``Q_uu`` (8.2).
         boxqp_iterations: fixed projected-Newton iterations.
         mjx_batch_size: ``lax.map`` batch for ``mjx_autodiff``.
@@ -151,9 +176,9 @@ class SolverConfig:
     """
 
     variant: str = "ilqr"
-    derivatives: str = "autodiff"
-    box: str = "none"
-    max_iterations: int = 100
+    derivatives: str = AUTO
+    box: str = AUTO
+    max_iterations: int = 1000
     eig_fix: bool = False
     boxqp_iterations: int = 25
     mjx_batch_size: int = 50
@@ -170,7 +195,11 @@ class SolverConfig:
             ("line_search", LINE_SEARCHES),
         ):
             value = getattr(self, key)
+            if key in ("derivatives", "box") and value == AUTO:
+                continue  # resolved per problem (for_problem)
             if not isinstance(value, str) or value not in valid:
+                if key in ("derivatives", "box"):
+                    valid = (AUTO, *valid)
                 raise ValueError(f"unknown {key} {value!r}; valid: {', '.join(valid)}")
         _check_int("max_iterations", self.max_iterations, 1)
         _check_int("boxqp_iterations", self.boxqp_iterations, 1)
@@ -188,6 +217,22 @@ class SolverConfig:
     @property
     def expansion(self) -> Expansion:
         return VARIANTS[self.variant]
+
+    def for_problem(self, problem: Problem) -> SolverConfig:
+        """This config with ``derivatives`` / ``box`` left ``"auto"`` resolved
+        for ``problem`` (see the attributes); explicit values are kept."""
+        derivatives, box = self.derivatives, self.box
+        if derivatives == AUTO:
+            second = self.expansion.dynamics_order > 1
+            if problem.native is None:
+                derivatives = "autodiff"
+            elif jax.default_backend() == "cpu" and _native_fd_supports(problem):
+                derivatives = "native_fd2" if second else "native_fd"  # on the host
+            else:  # an accelerator: differentiate the MJX step where it runs
+                derivatives = "mjx_autodiff"
+        if box == AUTO:
+            box = "boxqp" if problem.bounded else "none"
+        return dataclasses.replace(self, derivatives=derivatives, box=box)
 
 
 class SolverParams(NamedTuple):
@@ -499,6 +544,7 @@ def _machinery(
     expansion, 15 % for ``k``, ``K`` and ``S``); for one problem carrying them
     costs less than the extra backward pass.
     """
+    config = config.for_problem(problem)
     expansion = config.expansion
     eps = jnp.finfo(dtype).eps
     lower, upper = problem.bounds(dtype)
@@ -983,6 +1029,7 @@ def make_solver(problem: Problem, config: SolverConfig) -> Callable:
     Raises:
         ValueError: invalid provider / variant / box mode for this problem.
     """
+    config = config.for_problem(problem)
     check_provider(problem, config.derivatives, config.expansion)
     if config.box != "none" and not problem.bounded:
         raise ValueError(f"box={config.box!r} needs a problem with control bounds")
