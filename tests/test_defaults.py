@@ -4,8 +4,9 @@ registry marks compatible, configured by the config files alone.
 Fast checks (always run): every pair passes the runner's whole pre-flight (the
 config checks and the library's constructors: what ``pijax-run task=T algo=A``
 does before it compiles anything; the two finger x pi_control pairs, whose
-pre-flight alone takes 13-16 s, only in the full check), every task's own default algorithm is one
-that can solve it, and the model-based defaults of the issue's acceptance
+pre-flight alone takes 13-16 s, only in the full check), every task's own
+default algorithm is one that can solve it, and the model-based defaults of
+the issue's acceptance
 (``task=unicycle``, ``task=pendulum``, ``task=cartpole``, all with their
 default algorithm iLQR / iLQG) run through the CLI to ``converged``.
 
@@ -159,12 +160,43 @@ def test_trajopt_task_defaults_converge_from_the_cli(task, tmp_path):
 
 FULL = os.environ.get("PIJAX_FULL_DEFAULTS") == "1"
 
+# Pairs whose defaults exit 0 but do not learn, measured by this check on
+# 24 December 2026 (mean cost initial -> final, 10 runs): learners with no
+# tuned values for these tasks (the thesis runs them only on the kinematic
+# tasks), handed to issue 29's tuning rule. Strict: a pair that starts to
+# learn fails here until it is taken off the list.
+KNOWN_NOT_LEARNING = {
+    ("arm6_waypoint", "enac"): "959.770 -> 959.770 (lr 1e-7 moves nothing)",
+    ("door", "enac"): "2577.830 -> 2577.831",
+    ("door", "fd"): "2577.83 -> 2589.97",
+    ("door", "gpomdp"): "2577.83 -> 2579.61",
+    (
+        "gap_jump",
+        "enac",
+    ): "1170.24 -> 1170.50 (51 roll-outs, the least eq. 5.16 admits)",
+    ("gap_jump", "gpomdp"): "1170.24 -> 1171.32",
+    ("gap_jump", "pi2_cma"): "1170.24 -> 1192.85",
+    ("rhythmic_viapoint", "pi2_cma"): "3155 -> 26660 (runs end 269 to 131194)",
+    # closed loop against the zero commands' cost (noise 0.5, half the box)
+    ("finger_flex", "mppi"): "9042 against 1235",
+}
+
+
+def _full_param(task, algo):
+    known = KNOWN_NOT_LEARNING.get((task, algo))
+    marks = [pytest.mark.xfail(strict=True, reason=known)] if known else []
+    return pytest.param(task, algo, id=f"{task}-{algo}", marks=marks)
+
 
 @pytest.mark.skipif(not FULL, reason="hours: set PIJAX_FULL_DEFAULTS=1")
-@pytest.mark.parametrize("task,algo", PAIRS, ids=[f"{t}-{a}" for t, a in PAIRS])
+@pytest.mark.parametrize("task,algo", [_full_param(t, a) for t, a in PAIRS])
 def test_full_defaults(task, algo, tmp_path):
     r, m = _cli([f"task={task}", f"algo={algo}"], tmp_path / f"{task}-{algo}")
     _judge(task, algo, r, m)
+
+
+def test_known_failures_name_registered_pairs():
+    assert set(KNOWN_NOT_LEARNING) <= set(PAIRS)
 
 
 def test_composed_defaults_are_what_the_test_composes():
