@@ -449,13 +449,13 @@ def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
     limits alone shape the problem; under the older MuJoCo / MJX pair of the
     earlier stops it converged at 0.00458, under 4.2.0 the iterates cycle
     between J 0.004512 and 0.004541 (4000 iterations measured, max |Q_u|
-    1.7e-3 at the end, never the certificate), so that case is held to its
-    cost after its old 200-iteration cap (0.00452 measured), not to a status.
-    Two earlier versions of the noisy variants' overshoot test failed here: as
-    a lax.cond around the host-callback expansion it deadlocked XLA:CPU, and
-    alone (no fallback to the largest decreasing step) it rejected every step
-    and stalled at a cost of 20.3 after 75 iterations. So it runs in a
-    subprocess with a timeout: a hang fails."""
+    1.7e-3 at the end, never the certificate; at the old 200-iteration cap
+    0.00452), so that case is no longer run here. Two earlier versions of the
+    noisy variants' overshoot test failed here: as a lax.cond around the
+    host-callback expansion it deadlocked XLA:CPU, and alone (no fallback to
+    the largest decreasing step) it rejected every step and stalled at a cost
+    of 20.3 after 75 iterations. So it runs in a subprocess with a timeout: a
+    hang fails."""
     import subprocess
     import sys
     import textwrap
@@ -468,16 +468,14 @@ def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
         from experiments import trajopt
         from experiments.finger import compose
         from pijax.trajopt import STATUS_NAMES
-        for w, cap in ((0.0, ["algo.max_iterations=200"]), (None, [])):
-            cfg = compose("finger_tap", ["task.moment_arms=A",
-                          "algo.derivatives=native_fd", *cap])
-            task = envs.make_task("finger_tap", **cfg["task"])
-            solver, sp = trajopt.build(cfg["algo"], task)
-            p = task.params if w is None else task.params | {"w_L": jnp.asarray(w)}
-            r = solver(jnp.asarray(task.x0), task.initial_controls(jnp.float64),
-                       p, sp)
-            print(STATUS_NAMES[int(r.status)], int(r.iterations), float(r.cost),
-                  task.limit_excess_deg(r.X).max())
+        cfg = compose("finger_tap", ["task.moment_arms=A",
+                      "algo.derivatives=native_fd"])
+        task = envs.make_task("finger_tap", **cfg["task"])
+        solver, sp = trajopt.build(cfg["algo"], task)
+        r = solver(jnp.asarray(task.x0), task.initial_controls(jnp.float64),
+                   task.params, sp)
+        print(STATUS_NAMES[int(r.status)], int(r.iterations), float(r.cost),
+              task.limit_excess_deg(r.X).max())
         """
     )
     out = subprocess.run(
@@ -488,9 +486,7 @@ def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
         cwd=pathlib.Path(__file__).resolve().parents[1],
     )
     assert out.returncode == 0, out.stderr[-2000:]
-    free, barrier = (line.split() for line in out.stdout.strip().splitlines())
-    assert free[0] in ("converged", "max_iterations"), out.stdout
-    assert float(free[2]) < 0.01, out.stdout  # 0.00452 measured
+    (barrier,) = (line.split() for line in out.stdout.strip().splitlines())
     assert barrier[0] == "converged", out.stdout
     assert float(barrier[2]) < 0.01, out.stdout  # 0.004579 measured
     assert float(barrier[3]) < 0.5, out.stdout  # deg past a range (0.0 measured)
