@@ -89,7 +89,7 @@ def _defaults(task_name: str, algo_name: str) -> dict:
             raise ValueError(f"{group} {path.stem!r} has no config file {path}")
     root = OmegaConf.to_container(OmegaConf.load(CONFIGS / "config.yaml"))
     root = {k: v for k, v in root.items() if k not in ("defaults", "hydra")}
-    groups = {g: _group_file(g, p) for g, p in files.items()}
+    groups = {g: _group_file(p) for g, p in files.items()}
     tuned = CONFIGS / "tuned" / f"{algo_name}_{task_name}.yaml"
     if tuned.is_file():
         groups["algo"] = OmegaConf.merge(groups["algo"], OmegaConf.load(tuned))
@@ -97,7 +97,7 @@ def _defaults(task_name: str, algo_name: str) -> dict:
     return OmegaConf.to_container(OmegaConf.create({**root, **groups}), resolve=True)
 
 
-def _group_file(group: str, path: pathlib.Path):
+def _group_file(path: pathlib.Path):
     """A group's config file with its defaults list applied: the base nodes it
     names in its own group (``configs/algo/_solver.yaml``, generated from the
     library by :mod:`experiments.schema`) under the file's own keys. Entries
@@ -108,9 +108,7 @@ def _group_file(group: str, path: pathlib.Path):
     merged = OmegaConf.create()
     for entry in entries:
         if isinstance(entry, str) and entry != "_self_":
-            merged = OmegaConf.merge(
-                merged, _group_file(group, path.parent / f"{entry}.yaml")
-            )
+            merged = OmegaConf.merge(merged, _group_file(path.parent / f"{entry}.yaml"))
     return OmegaConf.merge(merged, cfg)
 
 

@@ -47,8 +47,8 @@ def settings(cfg: dict):
 
     The library validates (:class:`~pijax.trajopt.SolverConfig`,
     :func:`~pijax.trajopt.solver_params`); a missing or null key takes the
-    library's default (``derivatives`` and ``box`` null: chosen for the task's
-    problem by :meth:`~pijax.trajopt.SolverConfig.for_problem`).
+    library's default (``derivatives`` and ``box``: ``"auto"``, chosen for the
+    task's problem by :meth:`~pijax.trajopt.SolverConfig.for_problem`).
 
     Raises:
         ValueError: one line naming the bad key and its valid range.
@@ -73,7 +73,7 @@ def build(cfg: dict, task):
     if config.box != "none" and not problem.bounded:
         raise ValueError(
             f"algo.box={config.box!r} needs a task with control bounds "
-            "(this task has none: algo.box=none or leave it null)"
+            "(this task has none: algo.box=none or algo.box=auto)"
         )
     return make_solver(problem, config), params
 

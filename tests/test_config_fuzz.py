@@ -74,7 +74,7 @@ def _keys(group: str, name: str) -> list[str]:
     from experiments.run import _group_file
 
     # the file with the base nodes its defaults list names (configs/algo/_*.yaml)
-    raw = OmegaConf.to_container(_group_file(group, CONFIGS / group / f"{name}.yaml"))
+    raw = OmegaConf.to_container(_group_file(CONFIGS / group / f"{name}.yaml"))
     return _leaves(group, raw)
 
 
