@@ -123,16 +123,9 @@ def import_mjx(check: bool = True) -> ModuleType:
     """
     if check:
         check_versions()
-    if "mujoco.mjx" in sys.modules:
-        return sys.modules["mujoco.mjx"]
-    buf = io.StringIO()
-    try:
-        with contextlib.redirect_stdout(buf):
-            from mujoco import mjx
-    finally:
-        for line in buf.getvalue().splitlines():
-            if line.strip():
-                log.debug("mujoco.mjx: %s", line)
+    install_quiet_warp_import()  # the one place the notices are captured
+    from mujoco import mjx
+
     return mjx
 
 
