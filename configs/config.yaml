@@ -13,7 +13,8 @@ defaults:
 seed: 0                 # fixes every random draw (initial parameters, exploration); 0 <= seed < 2**31
 runs: 10                # independent runs, vmapped inside one jit-compiled call
 updates: ${task.updates}  # learning updates per run (task default: the thesis's)
-resume: false           # continue from checkpoint.npz in the run dir
+resume: false           # continue from checkpoint.npz in the run dir (none there: start afresh, with a note)
+overwrite: false        # replace a finished or interrupted run in the run dir (else refused)
 checkpoint_every: 50    # updates between checkpoints (also the jit chunk length)
 x64: false              # run in float64 (jax_enable_x64)
 progress: true          # progress bar on stderr
@@ -32,4 +33,4 @@ hydra:
   job:
     config:
       override_dirname:
-        exclude_keys: [resume, progress, task, algo, debug.stop_after]
+        exclude_keys: [resume, overwrite, progress, task, algo, debug.stop_after]

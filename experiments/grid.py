@@ -28,7 +28,6 @@ import copy
 import itertools
 import logging
 import pathlib
-import sys
 from typing import Any
 
 import jax
@@ -228,16 +227,11 @@ def run(cfg: DictConfig, out_dir: pathlib.Path, prepared=None) -> list[dict[str,
 
 
 def main(cfg: DictConfig) -> None:
-    """The runner's entry for ``+grid.*`` overrides (called by experiments.run)."""
+    """The runner's entry for ``+grid.*`` overrides (called by experiments.run,
+    which holds the run dir's lock and turns a ``ValueError`` into exit 2)."""
     import hydra
 
-    from experiments.run import EXIT_BAD_INPUT
-
-    try:
-        prepared = prepare(cfg)
-    except ValueError as e:
-        print(f"pijax-run: error: {e}", file=sys.stderr)
-        sys.exit(EXIT_BAD_INPUT)
+    prepared = prepare(cfg)
     out = pathlib.Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
     out.mkdir(parents=True, exist_ok=True)
     run(cfg, out, prepared)

@@ -1,10 +1,12 @@
 """Atomic result files, strict-JSON metrics and checkpoints that are never unpickled.
 
-Every file is written to a temp file in the same folder (``.<name>.<random>.tmp``)
-and renamed over the target, so a killed run leaves either the old or the new
+Every file is written to a temp file in the same folder
+(``.<name>.p<pid>-<random>.tmp``, the writer's process id in the name) and
+renamed over the target, so a killed run leaves either the old or the new
 file, never half of one; :func:`clean_orphans` removes the temp files a kill
-left behind. Files get the permissions the umask gives (``0o666 & ~umask``),
-like any file the user creates.
+left behind, and only those: its own process's and those of processes that
+are gone (a live writer's temp file is kept). Files get the permissions the
+umask gives (``0o666 & ~umask``), like any file the user creates.
 """
 
 from __future__ import annotations
@@ -22,8 +24,9 @@ from typing import Any
 import jax
 import numpy as np
 
-# The temp-file names of _atomic_write: "." + target name + "." + random + ".tmp".
-_TMP = re.compile(r"^\..+\.[A-Za-z0-9_]+\.tmp$")
+# The temp-file names of _atomic_write: "." + target + ".p<pid>-" + random + ".tmp"
+# (and, before the pid was part of it, "." + target + "." + random + ".tmp").
+_TMP = re.compile(r"^\..+\.(?:p(?P<pid>\d+)-)?[A-Za-z0-9_]+\.tmp$")
 
 
 def _umask() -> int:
@@ -41,7 +44,9 @@ def _umask() -> int:
 def _atomic_write(path: pathlib.Path, write) -> None:
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.name}.p{os.getpid()}-", suffix=".tmp"
+    )
     try:
         os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's 0600 is not what users expect
         with os.fdopen(fd, "wb") as fh:
@@ -55,15 +60,40 @@ def _atomic_write(path: pathlib.Path, write) -> None:
         raise
 
 
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists on this host."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
+
+
 def clean_orphans(folder) -> list[pathlib.Path]:
-    """Remove temp files of interrupted atomic writes in ``folder``; returns them."""
+    """Remove the temp files of interrupted atomic writes in ``folder``.
+
+    Only provably stale ones: this process's own, those of a process that is
+    gone, and old-style names without a pid (the caller holds the run dir's
+    lock, :mod:`experiments.rundir`, so no live pijax run writes them). A temp
+    file of a live process is kept.
+
+    Returns:
+        The removed paths.
+    """
     folder = pathlib.Path(folder)
     removed = []
     if folder.is_dir():
         for p in folder.iterdir():
-            if p.is_file() and _TMP.match(p.name):
-                p.unlink(missing_ok=True)
-                removed.append(p)
+            m = _TMP.match(p.name)
+            if not (m and p.is_file()):
+                continue
+            pid = m.group("pid")
+            if pid is not None and int(pid) != os.getpid() and _alive(int(pid)):
+                continue
+            p.unlink(missing_ok=True)
+            removed.append(p)
     return removed
 
 

@@ -31,7 +31,14 @@ log = logging.getLogger(__name__)
 
 CHECKPOINT = "checkpoint.npz"
 # Keys that do not change a run's numbers (a checkpoint may be resumed across them).
-_NOT_HASHED = ("resume", "progress", "debug", "memory_limit_gb", "divergence_ratio")
+_NOT_HASHED = (
+    "resume",
+    "overwrite",
+    "progress",
+    "debug",
+    "memory_limit_gb",
+    "divergence_ratio",
+)
 # Arrays of one roll-out [N, D, B] alive per roll-out in an update: its
 # parameters theta + eps_t, eps_t, basis g_t and the projected exploration M eps.
 TENSORS_PER_ROLLOUT = 4

@@ -382,19 +382,36 @@ def validate_job(cfg: dict, out_dir, choices: dict | None = None):
     from experiments import policy_search
 
     check_config(cfg, choices)
+    check_run_dir(cfg, out_dir)  # before building: a busy folder is refused at once
     _set_precision(cfg)
     built = build(cfg)
-    check_out_dir(out_dir)
     if built[0] == "policy_search":
         policy_search.check_resume(cfg, out_dir)
     return built
 
 
+def check_run_dir(cfg: dict, out_dir) -> str:
+    """The run dir's checks (:mod:`experiments.rundir`): writable, not locked by
+    another process, no result this run would destroy. Writes nothing.
+
+    Returns:
+        The state of :func:`experiments.rundir.check_state`.
+    """
+    from experiments import rundir
+
+    check_out_dir(out_dir)
+    rundir.probe(out_dir)
+    return rundir.check_state(cfg, out_dir)
+
+
 def _one_line(e: BaseException) -> str:
-    return " ".join(str(e).split()) or type(e).__name__
+    text = " ".join(str(e).split())
+    if isinstance(e, ValueError) or not text:
+        return text or type(e).__name__
+    return f"{type(e).__name__}: {text}"
 
 
-def _job_overrides(args, config_name: str):
+def _job_overrides(args, config_name: str, extra: list[str]):
     """The override lists of the jobs this command will run (Hydra's expansion)."""
     from hydra import compose
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
@@ -411,7 +428,7 @@ def _job_overrides(args, config_name: str):
             for v in o.sweep_string_iterator():
                 _check_choice(key, v)
     fixed = [o.input_line for o in parsed if not o.is_sweep_override()]
-    base = compose(config_name, overrides=fixed, return_hydra_config=True)
+    base = compose(config_name, overrides=extra + fixed, return_hydra_config=True)
     multirun = args.multirun or base.hydra.mode == RunMode.MULTIRUN
     if not multirun:
         return False, [list(args.overrides)]
@@ -431,8 +448,53 @@ def _check_choice(group: str, name) -> None:
         raise ValueError(f"unknown {group} {name!r}; valid {label}: {', '.join(have)}")
 
 
+def _config_source(args) -> tuple[pathlib.Path, list[str]]:
+    """The primary config folder and extra overrides of ``--config-path`` /
+    ``--config-dir`` (relative paths: to this file's folder and to the working
+    directory, as Hydra takes them)."""
+    primary = CONFIGS
+    if args.config_path:
+        primary = pathlib.Path(args.config_path)
+        if not primary.is_absolute():
+            primary = pathlib.Path(__file__).resolve().parent / primary
+    extra = []
+    if args.config_dir:
+        extra = [f"hydra.searchpath=[file://{pathlib.Path(args.config_dir).resolve()}]"]
+    if not primary.is_dir():
+        raise ValueError(f"--config-path {primary} is not a directory")
+    return primary.resolve(), extra
+
+
+def _check_collisions(jobs: list[tuple[pathlib.Path, dict, list[str]]]) -> None:
+    """Refuse a multirun whose jobs would share a folder."""
+    seen: dict[pathlib.Path, int] = {}
+    for num, (out, _, overrides) in enumerate(jobs):
+        key = out.resolve()
+        if key in seen:
+            first = " ".join(jobs[seen[key]][2]) or "(no overrides)"
+            raise ValueError(
+                f"jobs #{seen[key]} ({first}) and #{num} ({' '.join(overrides)}) "
+                "would write to the same "
+                f"folder {out}; hydra.sweep.subdir must differ for every job (keep "
+                "${hydra:job.override_dirname} in it, and the swept keys out of "
+                "hydra.job.config.override_dirname.exclude_keys)"
+            )
+        seen[key] = num
+
+
+# Jobs of this command as preflight saw them: (run dir, plain config, overrides).
+_JOBS: list[tuple[pathlib.Path, dict, list[str]]] = []
+_MULTIRUN = [False, None]  # [is a multirun, its sweep dir]
+
+
 def preflight(argv: list[str]) -> int:
     """Validate every job of the command line ``argv`` before Hydra starts.
+
+    Every entry path: the repository's configs, ``--config-path`` /
+    ``--config-dir``, ``+grid.*`` sweeps and multiruns (whose job folders must
+    all differ). Any exception raised while checking (a ``ValueError`` of the
+    library, a ``KeyError`` / ``TypeError`` of a constructor, an error of a
+    host callback) is a refusal.
 
     Returns:
         0 when every job is fine (or the command is not a run, e.g. ``--help``),
@@ -441,45 +503,54 @@ def preflight(argv: list[str]) -> int:
     from hydra import compose, initialize_config_dir
     from hydra._internal.utils import get_args_parser
     from hydra.core.hydra_config import HydraConfig
-    from hydra.errors import HydraException
     from omegaconf import open_dict
-    from omegaconf.errors import OmegaConfBaseException
 
     args = get_args_parser().parse_args(argv)
     if args.help or args.hydra_help or args.cfg or args.info or args.shell_completion:
         return 0
-    if args.config_path or args.config_dir:
-        return 0  # another config tree: Hydra and the task function check it
     config_name = args.config_name or "config"
     import jax
 
     x64 = bool(jax.config.jax_enable_x64)  # restored: each job sets its own
+    _JOBS.clear()
     try:
         # a mismatched MuJoCo / MJX pair breaks every MJX path deep inside
         # mjx.put_model: refuse it here, naming both versions and the fix
         pijax.check_mujoco_versions()
-        with initialize_config_dir(str(CONFIGS), version_base=None, job_name="run"):
-            multirun, jobs = _job_overrides(args, config_name)
+        primary, extra = _config_source(args)
+        with initialize_config_dir(str(primary), version_base=None, job_name="run"):
+            multirun, jobs = _job_overrides(args, config_name, extra)
             for num, overrides in enumerate(jobs):
                 cfg = compose(
-                    config_name, overrides=overrides, return_hydra_config=True
+                    config_name, overrides=extra + overrides, return_hydra_config=True
                 )
                 with open_dict(cfg.hydra.job):
                     cfg.hydra.job.num, cfg.hydra.job.id = num, f"job{num}"
                 HydraConfig.instance().set_config(cfg)
                 if multirun:
-                    out = pathlib.Path(str(cfg.hydra.sweep.dir)) / str(
-                        cfg.hydra.sweep.subdir
-                    )
+                    sweep = pathlib.Path(str(cfg.hydra.sweep.dir))
+                    out = sweep / str(cfg.hydra.sweep.subdir)
+                    _MULTIRUN[:] = [True, sweep]
                 else:
                     out = pathlib.Path(str(cfg.hydra.run.dir))
+                    _MULTIRUN[:] = [False, None]
                 plain = _plain(cfg)
+                _JOBS.append((out, plain, list(overrides)))
+                if plain.get("grid"):  # every point, before Hydra writes the run dir
+                    from experiments import grid
+
+                    check_run_dir(plain, out)
+                    _set_precision(plain)
+                    grid.prepare(cfg)
+                    continue
                 choices = OmegaConf.to_container(cfg.hydra.runtime.choices)
                 built = validate_job(plain, out, choices)
                 _BUILT[_key(plain)] = built
-    except (ValueError, HydraException, OmegaConfBaseException) as e:
+            _check_collisions(_JOBS)
+    except Exception as e:  # noqa: BLE001 - every failure of a check is bad input
         print(f"pijax-run: error: {_one_line(e)}", file=sys.stderr)
         _BUILT.clear()
+        _JOBS.clear()
         return EXIT_BAD_INPUT
     finally:
         jax.config.update("jax_enable_x64", x64)
@@ -564,67 +635,184 @@ def _report(status: str, metrics: dict, out_dir) -> None:
         )
 
 
-@hydra.main(version_base=None, config_path="../configs", config_name="config")
-def _hydra_main(cfg: DictConfig):
-    from experiments import policy_search
+# exit code of each status a job can end with
+_CODE_OF = {
+    "ok": 0,
+    "refused": EXIT_BAD_INPUT,
+    "interrupted": EXIT_INTERRUPTED,
+    "diverged": EXIT_DIVERGED,
+    "all_nan": EXIT_ALL_NAN,
+    "failed": 1,
+}
+
+
+def _run_job(cfg: DictConfig, out_dir) -> tuple[str, str]:
+    """Lock, check and run one job; ``(status, one-line message)``.
+
+    Bad input and interruptions are statuses (printed by the caller); an
+    unexpected exception propagates.
+    """
+    from experiments import rundir
     from experiments.policy_search import Interrupted
 
-    out_dir = hydra.core.hydra_config.HydraConfig.get().runtime.output_dir
     plain = _plain(cfg)
     _set_precision(plain)  # before any array is made (joblib workers build here)
-    if plain.get("grid"):  # +grid.algo.noise=[..]: one vmapped call (grid.py)
-        from experiments import grid
-
-        return grid.main(cfg)
     try:  # bad input fails here, before any compilation, with a one-line message
+        rundir.open_run(plain, out_dir)
+        if plain.get("grid"):  # +grid.algo.noise=[..]: one vmapped call (grid.py)
+            from experiments import grid
+
+            grid.main(cfg)
+            return "ok", ""
         built = _BUILT.pop(_key(plain), None)
-        if built is None:  # not seen by preflight (e.g. another config dir)
+        if built is None:  # not seen by preflight (e.g. a joblib worker)
             choices = OmegaConf.to_container(
                 hydra.core.hydra_config.HydraConfig.get().runtime.choices
             )
             built = validate_job(plain, out_dir, choices)
         metrics = run(cfg, built)
     except ValueError as e:
-        print(f"pijax-run: error: {_one_line(e)}", file=sys.stderr)
-        sys.exit(EXIT_BAD_INPUT)
+        return "refused", f"error: {_one_line(e)}"
     except OSError as e:
-        print(
-            f"pijax-run: error: cannot write results: {_one_line(e)}", file=sys.stderr
-        )
-        sys.exit(EXIT_BAD_INPUT)
+        return "refused", f"error: cannot write results: {_one_line(e)}"
     except Interrupted as e:
-        print(f"pijax-run: {e}; resume=true continues", file=sys.stderr)
-        sys.exit(EXIT_INTERRUPTED)
+        return "interrupted", f"{e}; resume=true continues"
+    status = status_of(metrics)
+    _report(status, metrics, out_dir)
+    return status, ""
+
+
+@hydra.main(version_base=None, config_path="../configs", config_name="config")
+def _hydra_main(cfg: DictConfig):
+    from hydra.types import RunMode
+
+    from experiments import policy_search, rundir
+
+    hc = hydra.core.hydra_config.HydraConfig.get()
+    out_dir = hc.runtime.output_dir
+    multirun = hc.mode == RunMode.MULTIRUN
+    try:
+        status, message = _run_job(cfg, out_dir)
     except KeyboardInterrupt:
         ckpt = pathlib.Path(out_dir) / policy_search.CHECKPOINT
-        print(
-            f"pijax-run: interrupted; resume=true continues from {ckpt}"
+        message = (
+            f"interrupted; resume=true continues from {ckpt}"
             if ckpt.exists()
-            else "pijax-run: interrupted",
-            file=sys.stderr,
+            else "interrupted"
         )
-        sys.exit(EXIT_INTERRUPTED)
-    status = status_of(metrics)
+        if multirun:
+            _record(hc, out_dir, "interrupted", message)
+        print(f"pijax-run: {message}", file=sys.stderr)
+        sys.exit(EXIT_INTERRUPTED)  # Ctrl-C stops a sweep too
+    except Exception as e:
+        if not multirun:
+            raise
+        log.exception("job failed")  # the traceback goes to the job's log
+        status, message = "failed", f"error: job failed: {_one_line(e)}"
+    finally:
+        if multirun:
+            rundir.release(out_dir)  # the next job of a sweep may be another process
+    if message:
+        print(f"pijax-run: {message}", file=sys.stderr)
+    if multirun:
+        _record(hc, out_dir, status, message)
+    elif status in ("refused", "interrupted"):
+        sys.exit(_CODE_OF[status])
     _STATUSES.append(status)
-    _report(status, metrics, out_dir)
+
+
+def _record(hc, out_dir, status: str, message: str) -> None:
+    """This job's line in the sweep's summary (:func:`experiments.rundir.record`)."""
+    from experiments import rundir
+
+    rundir.record(
+        pathlib.Path(str(hc.sweep.dir)),
+        {
+            "sweep": os.environ.get(_SWEEP_ENV, ""),
+            "job": int(hc.job.num),
+            "overrides": list(hc.overrides.task),
+            "dir": str(pathlib.Path(out_dir).resolve()),
+            "status": status,
+            "exit_code": _CODE_OF[status],
+            "message": message,
+        },
+    )
+
+
+_SWEEP_ENV = "PIJAX_SWEEP_ID"  # tells a sweep's jobs (joblib workers too) its id
 
 
 def exit_code(statuses) -> int:
-    """The exit code of a command whose jobs ended with ``statuses``."""
-    if "all_nan" in statuses:
-        return EXIT_ALL_NAN
-    if "diverged" in statuses:
-        return EXIT_DIVERGED
-    return 0
+    """The exit code of a command whose jobs ended with ``statuses``: 0 when all
+    are ``"ok"``, else the largest of their codes."""
+    return max((_CODE_OF[s] for s in statuses), default=0)
+
+
+def _claim(jobs) -> None:
+    """Lock and prepare every job's folder before Hydra writes into any
+    (:func:`experiments.rundir.open_run`); ``ValueError`` if one is taken."""
+    from experiments import rundir
+
+    created = []
+    try:
+        for out, plain, _ in jobs:
+            if not out.exists():
+                created.append(out)
+            rundir.open_run(plain, out)
+    except ValueError:
+        rundir.release_all()
+        for out in reversed(created):  # a refusal leaves nothing behind
+            for p in (out, *out.parents):
+                try:
+                    p.rmdir()
+                except OSError:
+                    break
+        raise
+
+
+def _sweep_code(sweep_id: str) -> int:
+    """The exit code of a finished multirun, from its summary; one line on
+    stderr when some job did not succeed."""
+    from experiments import rundir
+
+    sweep_dir = _MULTIRUN[1]
+    entries = {e["dir"]: e for e in rundir.summary(sweep_dir) if e["sweep"] == sweep_id}
+    codes = []
+    for out, _, _ in _JOBS:
+        entry = entries.get(str(out.resolve()))
+        codes.append(1 if entry is None else int(entry["exit_code"]))
+    bad = sum(c != 0 for c in codes)
+    if bad:
+        print(
+            f"pijax-run: {bad} of {len(codes)} jobs did not succeed; see "
+            f"{pathlib.Path(sweep_dir) / rundir.SUMMARY}",
+            file=sys.stderr,
+        )
+    return max(codes, default=0)
 
 
 def main() -> None:
     """Console-script entry point (``pijax-run``)."""
+    import atexit
+    import datetime
+
+    from experiments import rundir
+
     code = preflight(sys.argv[1:])
     if code:
         sys.exit(code)
+    atexit.register(rundir.release_all)
+    try:
+        _claim(_JOBS)
+    except ValueError as e:
+        print(f"pijax-run: error: {_one_line(e)}", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
+    sweep_id = f"{os.getpid()}@{datetime.datetime.now(datetime.UTC).isoformat()}"
+    os.environ[_SWEEP_ENV] = sweep_id
     _STATUSES.clear()
     _hydra_main()
+    if _MULTIRUN[0] and _JOBS:
+        sys.exit(_sweep_code(sweep_id))
     sys.exit(exit_code(_STATUSES))
 
 
