@@ -49,7 +49,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs import physics
-from pijax import dmp
+from pijax import _validate, dmp
 from pijax.task import RolloutResult, TaskSpec
 
 
@@ -583,6 +583,7 @@ def make_arm_task(factory, **kw) -> ArmTask:
     fields = {f.name for f in dataclasses.fields(ArmSettings)}
     default = _default_settings(factory)
     given = {k: kw.pop(k) for k in list(kw) if k in fields}
+    given = _validate.settings(ArmSettings, given, factory.__name__)
     return factory(dataclasses.replace(default, **given), **kw)
 
 

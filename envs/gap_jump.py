@@ -468,11 +468,8 @@ class GapJumpTask:
 
 def make_gap_jump(**kw) -> GapJumpTask:
     """Build the task from flat config keys (the ``task`` config group)."""
+    from pijax import _validate
+
     kw.pop("pi2", None)
-    fields = {f.name for f in dataclasses.fields(GapJumpSettings)}
-    unknown = sorted(set(kw) - fields)
-    if unknown:
-        raise ValueError(
-            f"unknown gap_jump setting(s) {unknown}; valid: {sorted(fields)}"
-        )
+    kw = _validate.settings(GapJumpSettings, kw, "gap_jump")
     return GapJumpTask(GapJumpSettings(**kw))

@@ -52,6 +52,7 @@ import mujoco
 import numpy as np
 
 from envs import quiet_mujoco
+from pijax import _validate
 
 quiet_mujoco()  # before the first `from mujoco import mjx` (its notices)
 
@@ -167,6 +168,8 @@ class ArmPhysics:
                 f"qpos0 must have shape ({model.nq},), got {self.qpos0.shape}"
             )
         self._check_actuators()
+        if nthread is not None:
+            _validate.integer("nthread", nthread, low=1, high=4096)
         self.nthread = int(nthread or max(1, len(_available_cpus())))
         self._mjx_model = {}
         self._pool = None

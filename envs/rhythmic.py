@@ -164,6 +164,7 @@ class RhythmicTask:
 
 def rhythmic_viapoint(**kw) -> RhythmicTask:
     """Build the task from config keys (see :class:`RhythmicTaskSettings`)."""
-    if "via" in kw:
-        kw["via"] = tuple(float(v) for v in kw["via"])
+    from pijax import _validate
+
+    kw = _validate.settings(RhythmicTaskSettings, kw, "rhythmic_viapoint")
     return RhythmicTask(RhythmicTaskSettings(**kw))

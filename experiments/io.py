@@ -227,14 +227,19 @@ def _open_checkpoint(path):
 
 
 def load_extra(path) -> dict[str, np.ndarray]:
-    """The extra arrays of a :func:`save_pytree` checkpoint (no state read).
+    """The extra arrays of a :func:`save_pytree` checkpoint.
+
+    Every array is read (the state's too, then dropped), so a damaged member
+    (a flipped byte fails its CRC) is found here, before anything is built.
 
     Raises:
         ValueError: one line naming the file when it is empty, truncated,
-            random or not a pijax checkpoint.
+            random, damaged or not a pijax checkpoint.
     """
     with _open_checkpoint(path) as data:
         try:
+            for k in data.files:
+                data[k]
             return _extras(data)
         except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as e:
             raise ValueError(

@@ -45,21 +45,23 @@ def _given(cfg: dict, names: dict[str, str]) -> dict:
     return {field: cfg[key] for key, field in names.items() if key in cfg}
 
 
-def _pi2_settings(cfg: dict):
+def _pi2_settings(cfg: dict, task=None):
     from pijax.pi2 import PI2Config, pi2_params
 
     config = PI2Config(
         n_rollouts=int(cfg["rollouts"]),
         **_given(cfg, {"reuse": "n_reuse", "noise_mode": "noise_mode"}),
     )
-    params = pi2_params(cfg["noise"], **_given(cfg, {"h": "h", "decay": "decay"}))
+    params = pi2_params(
+        cfg["noise"], **_given(cfg, {"h": "h", "decay": "decay"}), task=task
+    )
     return config, params
 
 
 def _build_pi2(cfg: dict, task):
     from pijax.pi2 import make_pi2
 
-    config, params = _pi2_settings(cfg)
+    config, params = _pi2_settings(cfg, task)
     return make_pi2(config, task), params
 
 
@@ -120,7 +122,7 @@ ALGORITHMS["mppi"] = AlgoEntry(
 # --- policy-gradient baselines (thesis chapter 5) and PoWER -----------------
 
 
-def _pg_settings(cfg: dict):
+def _pg_settings(cfg: dict, task=None):
     from pijax.policy_gradient import PGConfig, pg_params
 
     keys = ("noise_mode", "optimizer", "per_block", "score", "cost_to_go")
@@ -128,7 +130,11 @@ def _pg_settings(cfg: dict):
         n_rollouts=int(cfg["rollouts"]), **_given(cfg, {k: k for k in keys})
     )
     params = pg_params(
-        cfg["noise"], cfg["lr"], **_given(cfg, {"decay": "decay"}), algo=cfg["name"]
+        cfg["noise"],
+        cfg["lr"],
+        **_given(cfg, {"decay": "decay"}),
+        algo=cfg["name"],
+        task=task,
     )
     return config, params
 
@@ -137,14 +143,14 @@ def _pg_builder(module_name: str, make_name: str):
     def build(cfg: dict, task):
         import importlib
 
-        config, params = _pg_settings(cfg)
+        config, params = _pg_settings(cfg, task)
         make = getattr(importlib.import_module(f"pijax.{module_name}"), make_name)
         return make(config, task), params
 
     return build
 
 
-def _power_settings(cfg: dict):
+def _power_settings(cfg: dict, task=None):
     from pijax.power import PoWERConfig, power_params
 
     config = PoWERConfig(
@@ -152,13 +158,13 @@ def _power_settings(cfg: dict):
         **_given(cfg, {"n_best": "n_best", "noise_mode": "noise_mode"}),
     )
     decay = _given(cfg, {"decay": "decay"})
-    return config, power_params(cfg["noise"], cfg["lam"], **decay)
+    return config, power_params(cfg["noise"], cfg["lam"], **decay, task=task)
 
 
 def _build_power(cfg: dict, task):
     from pijax.power import make_power
 
-    config, params = _power_settings(cfg)
+    config, params = _power_settings(cfg, task)
     return make_power(config, task), params
 
 
@@ -200,7 +206,7 @@ def get_algorithm(name: str) -> AlgoEntry:
 # --- beyond the thesis: PI2-CMA, PI^BB (Stulp & Sigaud), CMA-ES (evosax) ----
 
 
-def _covar_params(cfg: dict):
+def _covar_params(cfg: dict, task=None):
     from pijax.pi2_cma import covar_params
 
     return covar_params(
@@ -210,10 +216,11 @@ def _covar_params(cfg: dict):
         cfg["lower_relative"],
         cfg["lower_absolute"],
         float("inf") if cfg["upper_absolute"] is None else cfg["upper_absolute"],
+        task=task,
     )
 
 
-def _pi2_cma_settings(cfg: dict):
+def _pi2_cma_settings(cfg: dict, task=None):
     from pijax.pi2_cma import PI2CMAConfig
 
     config = PI2CMAConfig(
@@ -221,30 +228,30 @@ def _pi2_cma_settings(cfg: dict):
         covar_update=str(cfg["covar_update"]),
         covar_weights=str(cfg["covar_weights"]),
     )
-    return config, _covar_params(cfg)
+    return config, _covar_params(cfg, task)
 
 
 def _build_pi2_cma(cfg: dict, task):
     from pijax.pi2_cma import make_pi2_cma
 
-    config, params = _pi2_cma_settings(cfg)
+    config, params = _pi2_cma_settings(cfg, task)
     return make_pi2_cma(config, task), params
 
 
-def _pibb_settings(cfg: dict):
+def _pibb_settings(cfg: dict, task=None):
     from pijax.pibb import PIBBConfig
 
     config = PIBBConfig(
         n_rollouts=int(cfg["rollouts"]),
         covar_update=str(cfg["covar_update"]),
     )
-    return config, _covar_params(cfg)
+    return config, _covar_params(cfg, task)
 
 
 def _build_pibb(cfg: dict, task):
     from pijax.pibb import make_pibb
 
-    config, params = _pibb_settings(cfg)
+    config, params = _pibb_settings(cfg, task)
     return make_pibb(config, task), params
 
 

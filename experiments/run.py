@@ -148,9 +148,10 @@ def _check_value(key: str, value, default) -> None:
                     f"unknown key {key}.{k}; valid keys: {', '.join(sorted(default))}"
                 )
         return
-    if default is None:  # an optional number or vector; the library checks more
-        ok = value is None or _numbers(value)
-        what = "null, a number or a list of numbers"
+    if default is None:  # optional: a number, vector, option name or flag; the
+        # library checks which (task.formulation=thesis, task.control_dt=true)
+        ok = value is None or _numbers(value) or isinstance(value, str | bool)
+        what = "null, a number, a list of numbers, a name or true/false"
         if key in _NULLABLE_NUMBER:
             ok, what = value is None or _is_number(value), "null or a number"
         if not ok:
@@ -243,6 +244,7 @@ def check_config(cfg: dict, choices: dict | None = None) -> dict:
                 f"{group}.name cannot be changed ({name!r}); choose {group}={name}"
             )
     default = _defaults(task_name, algo_name)
+    _check_removed(cfg, default)
     for key, value in cfg.items():
         if key in FREE_ROOT_KEYS:
             continue
@@ -254,6 +256,21 @@ def check_config(cfg: dict, choices: dict | None = None) -> dict:
     _check_root(cfg)
     envs.check_task_keys(task_name, cfg["task"])
     return _as_default_types(cfg, default)
+
+
+def _check_removed(cfg: dict, default: dict, prefix: str = "") -> None:
+    """Refuse a setting removed with ``~key`` that the run needs."""
+    for key, value in default.items():
+        name = f"{prefix}{key}"
+        if name in _UNCHECKED or name in ("hydra", "defaults"):
+            continue
+        if key not in cfg:
+            raise ValueError(
+                f"{name} cannot be removed (~{name}): the run needs it; set it "
+                f"instead (default {value!r})"
+            )
+        if isinstance(value, dict) and isinstance(cfg[key], dict):
+            _check_removed(cfg[key], value, f"{name}.")
 
 
 def _as_default_types(value, default):
@@ -405,10 +422,15 @@ def check_run_dir(cfg: dict, out_dir) -> str:
 
 
 def _one_line(e: BaseException) -> str:
+    """``e``'s message on one line; an error that is not a refusal of the
+    library or of Hydra also names its type (``KeyError: 'noise'``)."""
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
     text = " ".join(str(e).split())
-    if isinstance(e, ValueError) or not text:
+    if isinstance(e, ValueError | HydraException | OmegaConfBaseException):
         return text or type(e).__name__
-    return f"{type(e).__name__}: {text}"
+    return f"{type(e).__name__}: {text}" if text else type(e).__name__
 
 
 def _job_overrides(args, config_name: str, extra: list[str]):

@@ -30,6 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 from evosax.algorithms import CMA_ES
 
+from pijax import _validate
 from pijax.learner import Batch, Learner, Samples
 from pijax.task import EpisodicTask
 
@@ -96,7 +97,7 @@ def _strategy(config: CMAESConfig, n_dof: int, n_basis: int, dtype) -> CMA_ES:
 
 def check_noise(noise) -> np.ndarray:
     """``noise`` as an array, refused unless finite and > 0."""
-    arr = np.asarray(noise, dtype=float)
+    arr = _validate.as_array("CMA-ES noise", noise)
     if arr.ndim > 2 or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise ValueError(
             f"CMA-ES noise must be finite and > 0 (scalar, [D] or [D, B]), got {noise}"
@@ -119,6 +120,7 @@ def cmaes_params(
         raise ValueError(f"CMA-ES std_min must be finite and >= 0, got {std_min}")
     spec = task.spec
     dtype = jnp.asarray(task.activation).dtype
+    _validate.noise(noise, task, "CMA-ES noise")
     arr = check_noise(noise)
     if arr.ndim == 1:
         arr = arr[:, None]

@@ -39,6 +39,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from pijax import _validate
 from pijax.exploration import (
     HELD_MODES,
     NOISE_MODES,
@@ -104,8 +105,10 @@ class PI2Params(NamedTuple):
     decay: jax.Array = jnp.asarray(1.0)
 
 
-def pi2_params(noise, h=10.0, decay=1.0) -> PI2Params:
-    """Build :class:`PI2Params`, refusing impossible values before any work."""
+def pi2_params(noise, h=10.0, decay=1.0, task=None) -> PI2Params:
+    """Build :class:`PI2Params`, refusing impossible values before any work
+    (``noise``'s shape against ``task``'s DOF and basis when given)."""
+    _validate.noise(noise, task)
     for name, v in (("noise", noise), ("h", h), ("decay", decay)):
         arr = np.asarray(v, dtype=float)  # NumPy: validation compiles nothing
         if not np.all(np.isfinite(arr)) or np.any(arr < 0):

@@ -39,6 +39,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from pijax import _validate
 from pijax.learner import Batch, Learner, Samples
 from pijax.pi2 import path_costs, pi2_delta, pi2_weights
 from pijax.task import EpisodicTask
@@ -104,9 +105,13 @@ def covar_params(
     lower_relative=0.01,
     lower_absolute=0.0,
     upper_absolute=float("inf"),
+    task=None,
 ) -> CovarParams:
-    """Build :class:`CovarParams`, refusing impossible values before any work."""
-    arr = np.asarray(noise, dtype=float)
+    """Build :class:`CovarParams`, refusing impossible values before any work
+    (``noise``'s shape against ``task``'s DOF and basis when given)."""
+    arr = _validate.noise(noise, task)
+    for name, v in (("h", h), ("covar_lr", lr), ("lower_relative", lower_relative)):
+        _validate.finite(name, v)
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise ValueError(f"noise must be finite and > 0, got {noise}")
     if not (np.isfinite(h) and h >= 0):

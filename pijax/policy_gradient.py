@@ -68,6 +68,7 @@ import jax
 import jax.numpy as jnp
 import optax
 
+from pijax import _validate
 from pijax.exploration import (
     HELD_MODES,
     NOISE_MODES,
@@ -178,8 +179,14 @@ def _check_positive(algo: str, name: str, value, allow_zero: bool = False):
     return arr
 
 
-def pg_params(noise, lr, decay=1.0, algo: str = "policy gradient") -> PGParams:
-    """Build :class:`PGParams`, refusing impossible values before any work."""
+def pg_params(
+    noise, lr, decay=1.0, algo: str = "policy gradient", task=None
+) -> PGParams:
+    """Build :class:`PGParams`, refusing impossible values before any work
+    (``noise``'s shape against ``task``'s DOF and basis when given)."""
+    _validate.noise(noise, task, f"{algo} noise")
+    for name, v in (("learning rate", lr), ("decay", decay)):
+        _validate.as_array(f"{algo} {name}", v)
     noise = _check_positive(algo, "noise", noise)
     lr = _check_positive(algo, "learning rate", lr)
     decay = _check_positive(algo, "decay", decay)

@@ -30,6 +30,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from pijax import _validate
 from pijax.exploration import NOISE_MODES, annealed_sigma, make_sampler
 from pijax.learner import Batch, Learner, Samples
 from pijax.policy_gradient import noise_onset, perturbation
@@ -79,8 +80,12 @@ class PoWERParams(NamedTuple):
     decay: jax.Array = jnp.asarray(1.0)
 
 
-def power_params(noise, lam, decay=1.0) -> PoWERParams:
-    """Build :class:`PoWERParams`, refusing impossible values before any work."""
+def power_params(noise, lam, decay=1.0, task=None) -> PoWERParams:
+    """Build :class:`PoWERParams`, refusing impossible values before any work
+    (``noise``'s shape against ``task``'s DOF and basis when given)."""
+    _validate.noise(noise, task, "PoWER noise")
+    for name, v in (("lam", lam), ("decay", decay)):
+        _validate.as_array(f"PoWER {name}", v)
     for name, v in (("noise", noise), ("lam", lam), ("decay", decay)):
         arr = jnp.asarray(v, float)
         if not bool(jnp.all(jnp.isfinite(arr))) or bool(jnp.any(arr <= 0)):

@@ -25,6 +25,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from pijax import _validate
+
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Problem:
@@ -59,6 +61,10 @@ class Problem:
     native: Any = None
 
     def __post_init__(self):
+        _validate.horizon(self.horizon)
+        _validate.integer("n_state", self.n_state, low=1)
+        _validate.integer("n_control", self.n_control, low=1)
+        _validate.finite("dt", self.dt, low=0, low_open=True)
         for name in ("lower", "upper"):
             b = getattr(self, name)
             if b is not None and len(b) != self.n_control:
