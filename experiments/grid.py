@@ -18,8 +18,10 @@ dir named as the equivalent multirun names that point's job (its
 listing the points and their folders.
 
 Refused, with a one-line message and exit code 2 before any compilation: a
-key outside ``algo``, a non-numeric value, and a setting that does not only
-change the params (``algo.rollouts`` fixes shapes: sweep it with ``-m``).
+key outside ``algo``, a non-numeric value, a value given twice (two points,
+one folder), and a setting that does not only change the params
+(``algo.rollouts`` fixes shapes: sweep it with ``-m``). The runner checks all
+of it, and the run dir, before Hydra writes anything.
 """
 
 from __future__ import annotations
@@ -68,6 +70,12 @@ def grid_points(grid: dict) -> tuple[list[str], list[tuple]]:
             raise ValueError(
                 f"grid.{key}: only algorithm settings (grid.algo.*) can be "
                 "vmapped; sweep other keys with a multirun (-m)"
+            )
+    for key, values in flat.items():  # one point twice: two runs, one folder
+        if len(set(values)) != len(values):
+            raise ValueError(
+                f"grid.{key}: values must differ (each point has its own folder), "
+                f"got {values}"
             )
     keys = sorted(flat)
     return keys, list(itertools.product(*(flat[k] for k in keys)))

@@ -396,12 +396,13 @@ def validate_job(cfg: dict, out_dir, choices: dict | None = None):
     Returns:
         The output of :func:`build`.
     """
-    from experiments import policy_search
+    from experiments import policy_search, rundir
 
     check_config(cfg, choices)
-    check_run_dir(cfg, out_dir)  # before building: a busy folder is refused at once
+    rundir.probe(out_dir)  # before building: a busy folder is refused at once
     _set_precision(cfg)
     built = build(cfg)
+    check_run_dir(cfg, out_dir)
     if built[0] == "policy_search":
         policy_search.check_resume(cfg, out_dir)
     return built

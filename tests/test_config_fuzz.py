@@ -8,6 +8,13 @@ that ``pijax-run`` makes before Hydra writes anything (keys and types against
 Nothing is compiled, so each example takes well under a second. The outcome
 must be 0 (valid) or :data:`~experiments.run.EXIT_BAD_INPUT` with exactly one
 line on stderr, never another exception.
+
+Beyond single scalar overrides (issue 33): list-valued and nested values,
+removals (``~key``), extra task keys (``+task.<key>=``), and the states of the
+run dir (empty, finished, interrupted, a directory where a result file
+belongs, a stale lock) with and without ``resume`` / ``overwrite``: a refusal
+leaves the folder byte for byte as it was, and a folder holding a result is
+never accepted without one of the two.
 """
 
 import contextlib
@@ -100,7 +107,15 @@ BAD_VALUES = [
     "[1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20]",
     "{a: 1}",
     "''",
+    "[0.1,0.2,0.3]",
+    "[[0.1,0.2],[0.3]]",
+    "[[1,2],[3,4]]",
+    "[[[0.1]]]",
+    "[true,false]",
+    "{a: {b: 1}}",
+    "[{a: 1}]",
 ]
+EXTRA_KEYS = ["foo", "n_basis", "nthread", "via", "duration", "horizon", "dof"]
 
 
 @st.composite
@@ -109,9 +124,14 @@ def bad_override(draw):
     keys = ROOT_KEYS + _keys("task", task) + _keys("algo", algo)
     key = draw(st.sampled_from(keys))
     value = draw(st.sampled_from(BAD_VALUES))
-    return [f"task={task}", f"algo={algo}", *EXTRA.get((task, algo), [])] + [
-        f"{key}={value}"
-    ]
+    kind = draw(st.sampled_from(["set", "set", "set", "remove", "extra"]))
+    if kind == "remove":
+        change = f"~{key}"
+    elif kind == "extra":  # a key the task's config does not list
+        change = f"++task.{draw(st.sampled_from(EXTRA_KEYS))}={value}"
+    else:
+        change = f"{key}={value}"
+    return [f"task={task}", f"algo={algo}", *EXTRA.get((task, algo), []), change]
 
 
 @pytest.fixture(scope="module")
@@ -144,3 +164,72 @@ def test_any_bad_override_passes_or_is_one_line_exit_2(overrides, out_dir):
             lines,
         )
     assert not os.path.exists(out_dir)  # validation writes nothing
+
+
+def _snapshot(folder: pathlib.Path) -> dict:
+    if not folder.exists():
+        return {}
+    return {
+        str(p.relative_to(folder)): p.read_bytes() if p.is_file() else "dir"
+        for p in sorted(folder.rglob("*"))
+    }
+
+
+def _make_state(folder: pathlib.Path, state: str) -> None:
+    import json
+
+    from experiments.rundir import LOCK_NAME
+
+    if state == "absent":
+        return
+    folder.mkdir(parents=True)
+    if state == "finished":
+        (folder / "metrics.json").write_text(json.dumps({"config": {"seed": 9}}))
+    elif state == "interrupted":
+        (folder / "checkpoint.npz").write_bytes(b"PK\x03\x04 not a checkpoint")
+    elif state == "dir_for_metrics":
+        (folder / "metrics.json").mkdir()
+    elif state == "stale_lock":  # a lock file whose process is gone
+        (folder / LOCK_NAME).write_text('{"pid": 999999999, "host": "elsewhere"}')
+
+
+STATES = ["absent", "empty", "finished", "interrupted", "dir_for_metrics", "stale_lock"]
+_COUNT = [0]
+
+
+@settings(
+    max_examples=int(os.environ.get("PIJAX_FUZZ_EXAMPLES", 20)),
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(
+    state=st.sampled_from(STATES),
+    flags=st.sampled_from([[], ["resume=true"], ["overwrite=true"]]),
+    change=st.sampled_from([[], ["seed=3"], ["algo.noise=[0.1,0.2]"], ["~runs"]]),
+)
+def test_run_dir_states_are_refused_or_kept_intact(state, flags, change, out_dir):
+    from experiments import run
+
+    _COUNT[0] += 1
+    folder = out_dir.parent / f"state{_COUNT[0]}"
+    _make_state(folder, state)
+    before = _snapshot(folder)
+    args = ["task=reach_1dof", "runs=1", *flags, *change, f"hydra.run.dir={folder}"]
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = run.preflight(args)
+    run._BUILT.clear()
+    lines = err.getvalue().strip().splitlines()
+    assert _snapshot(folder) == before, args  # preflight writes nothing
+    if code:
+        assert code == run.EXIT_BAD_INPUT, (args, code)
+        assert len(lines) == 1 and lines[0].startswith("pijax-run: error: "), lines
+    else:
+        assert lines == [], lines
+    holds_result = state in ("finished", "interrupted")
+    if holds_result and not flags or state == "dir_for_metrics":
+        assert code == run.EXIT_BAD_INPUT, (args, lines)  # never silently replaced
+    if holds_result and flags == ["resume=true"]:
+        assert code == run.EXIT_BAD_INPUT, (args, lines)  # another config / damaged
