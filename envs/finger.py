@@ -28,6 +28,7 @@ proximal link's absolute orientation; the MCP joint angle is that minus ``pi``
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import jax
@@ -35,6 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs.trajopt_tasks import ASSETS, TrajOptTask, cost_params, mjx_problem
+from pijax import _validate
 
 JOINTS = ("MCP", "PIP", "DIP")
 TENDONS = ("FDP", "FDS", "EI", "EC", "LUM", "RI", "UI")
@@ -330,8 +332,15 @@ def finger(
         raise ValueError(f"unknown finger movement {movement!r}; valid: flex, tap")
     start, target, thesis_duration, offset = POSTURES[movement]
     duration = thesis_duration if duration is None else float(duration)
-    if duration <= 0:
-        raise ValueError("duration must be positive")
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be finite and > 0, got {duration}")
+    _validate.cost_weights(
+        control_weight,
+        {"noise_scale": noise_scale, "additive_noise": additive_noise},
+        terminal_weight=terminal_weight,
+        terminal_velocity_weight=terminal_velocity_weight,
+        limit_weight=limit_weight,
+    )
     if not (timestep > 0 and tau > 0):
         raise ValueError(f"timestep and tau must be > 0, got {timestep}, {tau}")
     if not limit_weight >= 0:

@@ -134,6 +134,10 @@ class DMPTaskSettings:
                 raise ValueError(f"task.{key} must be a number > 0, got {v!r}")
             if not math.isfinite(v) or v <= 0:
                 raise ValueError(f"task.{key} must be finite and > 0, got {v!r}")
+            if key == "n_basis" and v != int(v):
+                raise ValueError(f"task.n_basis must be an integer >= 1, got {v!r}")
+            # numbers as Python floats (a big int would reach jit as int32)
+            object.__setattr__(self, key, int(v) if key == "n_basis" else float(v))
         if not isinstance(self.init_noise, int | float) or not (
             math.isfinite(self.init_noise) and self.init_noise >= 0
         ):

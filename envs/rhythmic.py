@@ -21,6 +21,7 @@ exploration (0.1) has the scale of the movement.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import jax
@@ -29,6 +30,8 @@ import numpy as np
 
 from pijax import dmp, rhythmic
 from pijax.task import RolloutResult, TaskSpec
+
+MAX_STEPS = 10**6  # time steps of one roll-out (a longer one is a typo)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +56,17 @@ class RhythmicTaskSettings:
     def __post_init__(self):
         if self.n_cycles < 1:
             raise ValueError(f"n_cycles must be >= 1, got {self.n_cycles}")
+        for key in ("period", "dt"):
+            if not (math.isfinite(getattr(self, key)) and getattr(self, key) > 0):
+                raise ValueError(
+                    f"{key} must be finite and > 0, got {getattr(self, key)}"
+                )
+        steps = self.n_cycles * self.period / self.dt
+        if not 1 <= steps <= MAX_STEPS:  # before the phase tables are allocated
+            raise ValueError(
+                f"n_cycles x period / dt = {steps:.3g} steps; must be in [1, "
+                f"{MAX_STEPS:.0e}] (lower period or n_cycles, or raise dt)"
+            )
         if not 0 <= self.via_time < self.period:
             raise ValueError(
                 f"via_time must be in [0, period = {self.period}), got {self.via_time}"

@@ -17,6 +17,7 @@ from typing import Any
 import jax.numpy as jnp
 import numpy as np
 
+from pijax import _validate
 from pijax.trajopt.problem import NativeModel, Problem
 
 ASSETS = pathlib.Path(__file__).parent / "assets"
@@ -190,6 +191,12 @@ def pendulum(
     ``1/2 w_T ((q - pi)^2 + 0.1 qd^2)``; noise ``F = [0, (s u + a) / I]^T``
     (control-multiplicative with scale ``s``, additive ``a``).
     """
+    _validate.cost_weights(
+        control_weight,
+        {"noise_scale": noise_scale, "additive_noise": additive_noise},
+        velocity_weight=velocity_weight,
+        terminal_weight=terminal_weight,
+    )
     mj_model = load_model("pendulum")
     dt = float(mj_model.opt.timestep)
     if dynamics not in ("mjx", "jax"):
@@ -248,6 +255,12 @@ def cartpole(
     hanging down to ``(0, pi, 0, 0)``; noise on the cart velocity
     ``F = (s u + a) / m_total``.
     """
+    _validate.cost_weights(
+        control_weight,
+        {"noise_scale": noise_scale, "additive_noise": additive_noise},
+        state_weight=state_weight,
+        terminal_weight=terminal_weight,
+    )
     mj_model = load_model("cartpole")
     m_total = float(np.sum(mj_model.body_mass))
     goal = jnp.array([0.0, jnp.pi, 0.0, 0.0])
@@ -299,6 +312,8 @@ def unicycle(
     Per-step cost ``1/2 (w_x^2 |x|^2 + w_u^2 |u|^2)`` (crocoddyl's discrete cost,
     so the rate is that divided by ``dt``), terminal ``1/2 w_x^2 |x_T|^2``.
     """
+    _validate.cost_weights(control_weight, state_weight=state_weight)
+    _validate.vector("x0", x0, 3, "state")
     dt = 0.1
 
     def dynamics(x, u, t, p):

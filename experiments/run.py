@@ -15,11 +15,16 @@ only the task and algorithm interfaces; registries map config names to them.
 Every job of a command is checked before Hydra writes anything (its
 ``.hydra/`` folder, its log, the run dir itself): config keys and types
 against the config files, the library's own settings (by building the task and
-the algorithm, which compiles nothing), the memory estimate, the run dir and a
-checkpoint to resume. A rejected command writes nothing and exits with
-:data:`EXIT_BAD_INPUT` after one line on stderr. Exit codes: 0 success,
+the algorithm, which compiles nothing), the memory estimate, the run dir (not
+locked by another process, no result this run would destroy:
+:mod:`experiments.rundir`), the job folders of a multirun (all different) and
+a checkpoint to resume. A rejected command writes nothing and exits with
+:data:`EXIT_BAD_INPUT` after one line on stderr. Then every job's folder is
+locked (:func:`_claim`) before Hydra writes into it. Exit codes: 0 success,
 :data:`EXIT_BAD_INPUT` (2), :data:`EXIT_INTERRUPTED` (3),
-:data:`EXIT_DIVERGED` (4), :data:`EXIT_ALL_NAN` (5).
+:data:`EXIT_DIVERGED` (4), :data:`EXIT_ALL_NAN` (5); a multirun's is the
+largest of its jobs' (1 for a job that raised), each recorded in
+``<sweep dir>/sweep_summary.json`` while the other jobs still run.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ import logging
 import math
 import os
 import pathlib
+import re
 import sys
 
 import hydra  # noqa: E402
@@ -55,7 +61,18 @@ _PER_BLOCK = {"algo.noise"}
 _ALSO_LIST = {"task.moment_arms"}
 _UNCHECKED = {"algo.per_dof"}  # a tuned file's table by task.dof
 # Optional settings (default null) that are scalars when given.
-_NULLABLE_NUMBER = {"task.duration", "algo.gamma", "debug.stop_after"}
+_NULLABLE_NUMBER = {
+    "task.duration",
+    "algo.gamma",
+    "debug.stop_after",
+    "algo.upper_absolute",
+}
+# Optional settings (default null: the task preset's) that are names or flags.
+_NULLABLE_OPTION = {
+    "task.formulation": str,
+    "task.weight_norm": str,
+    "task.control_dt": bool,
+}
 
 # Root keys that are not in config.yaml and are checked by the feature that
 # reads them (e.g. a `+grid.<key>=[...]` vmapped sweep).
@@ -148,10 +165,12 @@ def _check_value(key: str, value, default) -> None:
                     f"unknown key {key}.{k}; valid keys: {', '.join(sorted(default))}"
                 )
         return
-    if default is None:  # optional: a number, vector, option name or flag; the
-        # library checks which (task.formulation=thesis, task.control_dt=true)
-        ok = value is None or _numbers(value) or isinstance(value, str | bool)
-        what = "null, a number, a list of numbers, a name or true/false"
+    if default is None:  # an optional number or vector; the library checks more
+        ok = value is None or _numbers(value)
+        what = "null, a number or a list of numbers"
+        if key in _NULLABLE_OPTION:  # a preset's name or flag, checked by the task
+            ok = value is None or isinstance(value, _NULLABLE_OPTION[key])
+            what = "null or " + ("true or false" if key.endswith("_dt") else "a name")
         if key in _NULLABLE_NUMBER:
             ok, what = value is None or _is_number(value), "null or a number"
         if not ok:
@@ -364,8 +383,9 @@ def _check_trajopt_memory(cfg: dict, problem) -> int:
             per_step *= len(algo.get("alphas") or range(10))  # null: 2^-k, k<10
 
         formula = f"T={T} x derivatives of n={n}, m={m} x step sizes x 4 x bytes"
+    lower = "task.duration" if "duration" in cfg["task"] else "task.horizon"
     return policy_search.refuse_above_limit(
-        cfg, 4 * itemsize * T * per_step, formula, "task.horizon or algo.samples"
+        cfg, 4 * itemsize * T * per_step, formula, f"{lower} or algo.samples"
     )
 
 
@@ -488,6 +508,29 @@ def _config_source(args) -> tuple[pathlib.Path, list[str]]:
     return primary.resolve(), extra
 
 
+_NOT_DELETABLE = re.compile(r"Could not delete from config\. '([^']+)' does not exist")
+_MISSING_REF = re.compile(r"Interpolation key '([^']+)' not found")
+
+
+def _explain(e: BaseException) -> str:
+    """:func:`_one_line`, with Hydra's and OmegaConf's messages about removed
+    keys (``~key``) said in the runner's words (the key, what to do)."""
+    text = _one_line(e)
+    if m := _NOT_DELETABLE.search(text):
+        key = m.group(1)
+        return (
+            f"{key} cannot be removed (~{key}): only keys with a value can, and "
+            "the run needs every key of its config; set it instead"
+        )
+    if m := _MISSING_REF.search(text):
+        key = m.group(1)
+        return (
+            f"{key} cannot be removed (~{key}): other settings refer to it "
+            f"({text}); set it instead"
+        )
+    return text
+
+
 def _check_collisions(jobs: list[tuple[pathlib.Path, dict, list[str]]]) -> None:
     """Refuse a multirun whose jobs would share a folder."""
     seen: dict[pathlib.Path, int] = {}
@@ -528,6 +571,7 @@ def preflight(argv: list[str]) -> int:
     from hydra.core.hydra_config import HydraConfig
     from omegaconf import open_dict
 
+    _JOBS.clear()
     args = get_args_parser().parse_args(argv)
     if args.help or args.hydra_help or args.cfg or args.info or args.shell_completion:
         return 0
@@ -535,7 +579,6 @@ def preflight(argv: list[str]) -> int:
     import jax
 
     x64 = bool(jax.config.jax_enable_x64)  # restored: each job sets its own
-    _JOBS.clear()
     try:
         # a mismatched MuJoCo / MJX pair breaks every MJX path deep inside
         # mjx.put_model: refuse it here, naming both versions and the fix
@@ -571,7 +614,7 @@ def preflight(argv: list[str]) -> int:
                 _BUILT[_key(plain)] = built
             _check_collisions(_JOBS)
     except Exception as e:  # noqa: BLE001 - every failure of a check is bad input
-        print(f"pijax-run: error: {_one_line(e)}", file=sys.stderr)
+        print(f"pijax-run: error: {_explain(e)}", file=sys.stderr)
         _BUILT.clear()
         _JOBS.clear()
         return EXIT_BAD_INPUT
@@ -751,7 +794,7 @@ def _record(hc, out_dir, status: str, message: str) -> None:
     rundir.record(
         pathlib.Path(str(hc.sweep.dir)),
         {
-            "sweep": os.environ.get(_SWEEP_ENV, ""),
+            "sweep": os.environ.get(rundir.SWEEP_ENV, ""),
             "job": int(hc.job.num),
             "overrides": list(hc.overrides.task),
             "dir": str(pathlib.Path(out_dir).resolve()),
@@ -760,9 +803,6 @@ def _record(hc, out_dir, status: str, message: str) -> None:
             "message": message,
         },
     )
-
-
-_SWEEP_ENV = "PIJAX_SWEEP_ID"  # tells a sweep's jobs (joblib workers too) its id
 
 
 def exit_code(statuses) -> int:
@@ -824,14 +864,14 @@ def main() -> None:
     code = preflight(sys.argv[1:])
     if code:
         sys.exit(code)
+    sweep_id = f"{os.getpid()}@{datetime.datetime.now(datetime.UTC).isoformat()}"
+    os.environ[rundir.SWEEP_ENV] = sweep_id  # before the locks, which record it
     atexit.register(rundir.release_all)
     try:
         _claim(_JOBS)
     except ValueError as e:
         print(f"pijax-run: error: {_one_line(e)}", file=sys.stderr)
         sys.exit(EXIT_BAD_INPUT)
-    sweep_id = f"{os.getpid()}@{datetime.datetime.now(datetime.UTC).isoformat()}"
-    os.environ[_SWEEP_ENV] = sweep_id
     _STATUSES.clear()
     _hydra_main()
     if _MULTIRUN[0] and _JOBS:

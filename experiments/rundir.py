@@ -18,9 +18,10 @@ checkpoint or the finished run's recorded config) or ``overwrite=true`` (the
 run first removes the files pijax writes, :data:`OWNED`). A path where one of
 these files should be that is not a regular file is refused before the run.
 
-Jobs of a multirun whose launcher runs them in other processes (joblib) find
-their folders locked by the sweep's own process: a holder that is an ancestor
-of the current process counts as this run.
+Jobs of a multirun whose launcher runs them in other processes (joblib,
+Slurm) find their folders locked by the sweep's own process: a holder that is
+an ancestor of the current process, or that carries this job's sweep id
+(:data:`SWEEP_ENV`), counts as this run.
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ import socket
 import sys
 
 LOCK_NAME = ".pijax.lock"
+# Set by the runner's process for a command's jobs (joblib / Slurm workers too).
+SWEEP_ENV = "PIJAX_SWEEP_ID"
 CHECKPOINT = "checkpoint.npz"
 # Files that mean "a run finished here" (a grid writes grid.json and subfolders).
 FINISHED = ("metrics.json", "result.npz", "grid.json")
@@ -96,8 +99,15 @@ def _ancestors() -> set[int]:
 
 
 def _ours(info: dict | None) -> bool:
-    """The holder is this process or one of its ancestors on this host."""
-    if not info or info.get("host") != socket.gethostname():
+    """The holder is this process, one of its ancestors on this host, or the
+    process of the sweep this job belongs to (:data:`SWEEP_ENV`: a launcher
+    that runs jobs on other hosts passes the environment on)."""
+    if not info:
+        return False
+    sweep = os.environ.get(SWEEP_ENV)
+    if sweep and info.get("sweep") == sweep:
+        return True
+    if info.get("host") != socket.gethostname():
         return False
     pid = info.get("pid")
     return pid == os.getpid() or pid in _ancestors()
@@ -183,6 +193,7 @@ def acquire(run_dir) -> dict | None:
                 timespec="seconds"
             ),
             "argv": sys.argv,
+            "sweep": os.environ.get(SWEEP_ENV, ""),
         }
         os.ftruncate(fd, 0)
         os.lseek(fd, 0, os.SEEK_SET)

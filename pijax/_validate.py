@@ -172,3 +172,14 @@ def settings(cls, given: dict, what: str) -> dict:
         elif isinstance(default, tuple):
             out[key] = tuple(vector(name, value, len(default), "coordinate").tolist())
     return out
+
+
+def cost_weights(control_weight, noise=(), **weights) -> None:
+    """Cost weights of a control task: ``control_weight`` finite and > 0 (the
+    control Hessian must be positive definite), every other weight finite and
+    >= 0; the ``noise`` values (scale, additive) finite."""
+    finite("control_weight", control_weight, low=0, low_open=True)
+    for name, v in weights.items():
+        finite(name, v, low=0)
+    for name, v in dict(noise).items():
+        finite(name, v)
