@@ -61,7 +61,9 @@ def grid_points(grid: dict) -> tuple[list[str], list[tuple]]:
                         f"grid.{prefix}: values must be numbers, got {v!r}"
                     )
             if not values:
-                raise ValueError(f"grid.{prefix}: empty list of values")
+                raise ValueError(
+                    f"grid.{prefix}: empty list of values; give at least one number"
+                )
             flat[prefix] = values
 
     walk("", grid)

@@ -510,6 +510,8 @@ def _config_source(args) -> tuple[pathlib.Path, list[str]]:
 
 _NOT_DELETABLE = re.compile(r"Could not delete from config\. '([^']+)' does not exist")
 _MISSING_REF = re.compile(r"Interpolation key '([^']+)' not found")
+# the root config's `${algo}_${task}` (the tuned file) without one of the groups
+_MISSING_GROUP = re.compile(r"interpolation '\$\{algo\}_\$\{task\}'.*keys: (\w+)")
 
 
 def _explain(e: BaseException) -> str:
@@ -522,6 +524,9 @@ def _explain(e: BaseException) -> str:
             f"{key} cannot be removed (~{key}): only keys with a value can, and "
             "the run needs every key of its config; set it instead"
         )
+    if m := _MISSING_GROUP.search(text):
+        group = {"task": "algo", "algo": "task"}.get(m.group(1), "task")
+        return f"{group} cannot be removed (~{group}): choose one ({group}=<name>)"
     if m := _MISSING_REF.search(text):
         key = m.group(1)
         return (

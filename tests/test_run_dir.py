@@ -354,6 +354,13 @@ def test_a_multirun_with_a_failing_job_runs_the_others_and_summarizes(tmp_path):
         (["task=viapoint_ndof", "~algo.noise"], "algo.noise cannot be removed"),
         (["task=viapoint_ndof", "~seed"], "seed cannot be removed"),
         (["task=viapoint_ndof", "task.weight_norm=bogus"], "weight_norm must be"),
+        (["task=viapoint_ndof", "task.n_basis=1.5"], "n_basis must be an integer"),
+        (["task=viapoint_ndof", "~task.dof"], "task.dof cannot be removed"),
+        (["task=reach_1dof", "~debug.stop_after"], "stop_after cannot be removed"),
+        (["task=rhythmic_viapoint", "task.period=4294967296"], "steps; must be in"),
+        (["task=pendulum", "algo=ilqr", "task.control_weight=0"], "control_weight"),
+        (["task=finger_tap", "algo=mppi", "task.control_weight=-1"], "control_weight"),
+        (["task=door", "algo=pibb", "algo.upper_absolute=false"], "upper_absolute"),
     ],
 )
 def test_bad_shapes_and_keys_are_one_line_refusals(tmp_path, overrides, match):
