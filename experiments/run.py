@@ -821,21 +821,21 @@ def _claim(jobs) -> None:
     (:func:`experiments.rundir.open_run`); ``ValueError`` if one is taken."""
     from experiments import rundir
 
-    created = []
-    try:
+    created, states = [], []
+    try:  # every folder locked and checked before any is changed
         for out, plain, _ in jobs:
-            if not out.exists():
-                created.append(out)
-            rundir.open_run(plain, out)
+            created += [d for d in (out, *out.parents) if not d.exists()]
+            states.append(rundir.open_run(plain, out, act=False))
     except ValueError:
         rundir.release_all()
-        for out in reversed(created):  # a refusal leaves nothing behind
-            for p in (out, *out.parents):
-                try:
-                    p.rmdir()
-                except OSError:
-                    break
+        for d in created:  # deepest first: a refusal leaves nothing behind
+            try:
+                d.rmdir()
+            except OSError:
+                pass
         raise
+    for (out, _, _), state in zip(jobs, states, strict=True):
+        rundir.prepare(out, state)
 
 
 def _sweep_code(sweep_id: str) -> int:
@@ -844,7 +844,9 @@ def _sweep_code(sweep_id: str) -> int:
     from experiments import rundir
 
     sweep_dir = _MULTIRUN[1]
-    entries = {e["dir"]: e for e in rundir.summary(sweep_dir) if e["sweep"] == sweep_id}
+    entries = {
+        e["dir"]: e for e in rundir.summary(sweep_dir) if e.get("sweep") == sweep_id
+    }
     codes = []
     for out, _, _ in _JOBS:
         entry = entries.get(str(out.resolve()))

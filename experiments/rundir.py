@@ -328,11 +328,21 @@ def note_restart(run_dir) -> None:
     )
 
 
-def open_run(cfg: dict, run_dir) -> str:
+def prepare(run_dir, state: str) -> None:
+    """Act on a folder's state: remove the old results (``"overwrite"``), or
+    say that ``resume=true`` starts afresh (``"restart"``)."""
+    if state == "overwrite":
+        clear(run_dir)
+    elif state == "restart":
+        note_restart(run_dir)
+
+
+def open_run(cfg: dict, run_dir, act: bool = True) -> str:
     """Lock ``run_dir`` and prepare it for this job (once per process and folder).
 
     Takes the lock (:func:`take`), checks the state again under it
-    (:func:`check_state`) and, for ``overwrite=true``, removes the old results.
+    (:func:`check_state`) and, with ``act``, acts on it (:func:`prepare`;
+    the runner defers that until every job's folder is locked).
 
     Returns:
         The state; ``"held"`` when this process had prepared the folder already
@@ -349,10 +359,8 @@ def open_run(cfg: dict, run_dir) -> str:
     except ValueError:
         release(run_dir)
         raise
-    if state == "overwrite":
-        clear(run_dir)
-    elif state == "restart":
-        note_restart(run_dir)
+    if act:
+        prepare(run_dir, state)
     return state
 
 

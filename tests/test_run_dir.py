@@ -22,8 +22,6 @@ import textwrap
 import numpy as np
 import pytest
 
-from experiments import rundir
-
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TINY = ["task=reach_1dof", "runs=1", "updates=2", "progress=false"]
 
@@ -81,6 +79,8 @@ HOLDER = textwrap.dedent(
 @pytest.fixture
 def held_dir(tmp_path):
     """A run dir whose lock another (plain Python) process holds."""
+    from experiments import rundir
+
     folder = tmp_path / "busy"
     folder.mkdir()
     p = subprocess.Popen(
@@ -95,6 +95,8 @@ def held_dir(tmp_path):
 
 
 def test_a_locked_run_dir_is_refused_naming_the_holder(held_dir):
+    from experiments import rundir
+
     folder, holder = held_dir
     pid = holder.pid
     before = _files(folder)
@@ -107,6 +109,8 @@ def test_a_locked_run_dir_is_refused_naming_the_holder(held_dir):
 
 
 def test_a_stale_lock_of_a_killed_process_is_taken_over(held_dir, capsys):
+    from experiments import rundir
+
     folder, holder = held_dir
     pid = holder.pid
     holder.send_signal(signal.SIGKILL)  # the kernel drops its flock; the file stays
@@ -129,7 +133,7 @@ def test_two_processes_into_one_folder_second_exits_2_first_as_alone(tmp_path):
     """Both started together (the issue's case: both exited 0, one's results
     lost): one runs, the other exits 2 with one line, either naming the
     running holder or, had the first finished already, its finished result."""
-    from experiments import policy_search
+    from experiments import policy_search, rundir
     from experiments.repro import configs
     from experiments.run import _set_precision, build
 
@@ -213,6 +217,8 @@ def test_a_folder_where_a_result_file_belongs_is_refused(tmp_path, name):
 
 
 def test_overwrite_removes_the_old_results_under_the_lock(tmp_path):
+    from experiments import rundir
+
     folder = tmp_path / "old"
     cfg = _finished(folder)
     for name in ("result.npz", "checkpoint.npz", "learning_curve.png", "notes.txt"):
@@ -229,6 +235,8 @@ def test_overwrite_removes_the_old_results_under_the_lock(tmp_path):
 
 
 def test_resume_without_a_checkpoint_starts_afresh_and_says_so(tmp_path, capsys):
+    from experiments import rundir
+
     folder = tmp_path / "empty"
     assert _preflight(*TINY, "resume=true", f"hydra.run.dir={folder}")[0] == 0
     assert not folder.exists()
@@ -291,6 +299,8 @@ def test_a_grid_with_a_point_twice_is_refused(tmp_path):
 
 @pytest.mark.slow
 def test_a_multirun_with_a_failing_job_runs_the_others_and_summarizes(tmp_path):
+    from experiments import rundir
+
     sweep = tmp_path / "sweep"
     r = subprocess.run(
         [
