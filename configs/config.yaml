@@ -18,6 +18,10 @@ checkpoint_every: 50    # updates between checkpoints (also the jit chunk length
 x64: false              # run in float64 (jax_enable_x64)
 progress: true          # progress bar on stderr
 memory_limit_gb: null   # refuse runs whose roll-out tensors exceed this (null: half the RAM)
+# JAX's persistent compilation cache: a second identical run loads its compiled
+# solver from disk. auto: $XDG_CACHE_HOME/pijax/jax (or ~/.cache/pijax/jax),
+# or a folder; null turns it off
+compile_cache: auto
 divergence_ratio: 1000.0  # a run whose final cost exceeds this x its initial cost diverged (exit 4)
 debug:
   stop_after: null      # stop after this many updates as if killed (tests resume)

@@ -148,6 +148,9 @@ TASKS.update(
         "pendulum": _trajopt_entry(_trajopt("pendulum"), "MJX pendulum swing-up"),
         "cartpole": _trajopt_entry(_trajopt("cartpole"), "MJX cart-pole swing-up"),
         "unicycle": _trajopt_entry(_trajopt("unicycle"), "crocoddyl's unicycle"),
+        "cart_double_pendulum": _trajopt_entry(
+            _trajopt("cart_double_pendulum"), "cart-double-pendulum balance (RK4)"
+        ),
     }
 )
 

@@ -1,4 +1,5 @@
-"""Trajectory-optimisation tasks: pendulum and cart-pole swing-up (MJX), unicycle.
+"""Trajectory-optimisation tasks: pendulum and cart-pole swing-up and the
+cart-double-pendulum balance (MJX), unicycle.
 
 Each task is a :class:`TrajOptTask`: a :class:`pijax.trajopt.Problem` plus its
 cost-weight ``params`` pytree, start state and goal. The MJX tasks wrap one
@@ -14,6 +15,7 @@ import dataclasses
 import pathlib
 from typing import Any
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -34,6 +36,9 @@ class TrajOptTask:
         goal: goal state ``[n]``.
         state_names: ``n`` labels for plots.
         control_names: ``m`` labels for plots.
+        state_guess: the task's initial state trajectory ``[T+1, n]`` for the
+            shooting solvers (``fddp``), or None (the roll-out of the initial
+            controls).
     """
 
     name: str
@@ -43,6 +48,7 @@ class TrajOptTask:
     goal: np.ndarray
     state_names: tuple[str, ...]
     control_names: tuple[str, ...]
+    state_guess: np.ndarray | None = None
 
     kind = "trajopt"
 
@@ -329,4 +335,146 @@ def unicycle(
         np.zeros(3),
         ("x", "y", "theta"),
         ("v", "w"),
+    )
+
+
+# ----------------------------------------------------------------------------
+# Cart-double-pendulum balance (FDDP's case: unstable over a long horizon)
+
+
+def _link_inertia_yy(mj_model, body: int) -> float:
+    """Rotational inertia of ``body`` about the hinge axis ``y`` at its centre
+    of mass (MuJoCo's principal inertia rotated back by ``body_iquat``)."""
+    import mujoco
+
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, mj_model.body_iquat[body])
+    R = R.reshape(3, 3)
+    return float((R @ np.diag(mj_model.body_inertia[body]) @ R.T)[1, 1])
+
+
+def cart_double_pendulum_jax_dynamics(mj_model):
+    """Pure-JAX twin of ``cart_double_pendulum.xml``'s RK4 step.
+
+    Masses, centres of mass, link inertias, link length, joint damping,
+    gravity and ``dt`` are read from the MjModel; Lagrange's equations of the
+    planar cart with two links give ``qacc = M^-1 (tau - bias - b qd)``,
+    integrated by MuJoCo's classic RK4 (``mj_RungeKutta``). Equal to
+    ``mj_step`` to rounding (tests/test_fddp.py).
+    """
+    cart, l1, l2 = (mj_model.body(n).id for n in ("cart", "link1", "link2"))
+    m0 = float(mj_model.body_mass[cart])
+    m1, m2 = float(mj_model.body_mass[l1]), float(mj_model.body_mass[l2])
+    a1, a2 = float(mj_model.body_ipos[l1][2]), float(mj_model.body_ipos[l2][2])
+    length = float(mj_model.body_pos[l2][2])
+    i1, i2 = _link_inertia_yy(mj_model, l1), _link_inertia_yy(mj_model, l2)
+    damping = jnp.asarray(mj_model.dof_damping, float)
+    g = -float(mj_model.opt.gravity[2])
+    dt = float(mj_model.opt.timestep)
+
+    mc = m1 * a1 + m2 * length
+    P = jnp.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 1.0]])
+
+    def qacc(q, qd, u):
+        # Lagrange's equations in absolute link angles (s, th1, phi = th1 + th2),
+        # then in the joint coordinates q = (s, th1, th2): qd_abs = P qd,
+        # M = P^T M_abs P, bias = P^T bias_abs.
+        th1, phi = q[1], q[1] + q[2]
+        w1, wp = qd[1], qd[1] + qd[2]
+        c1, s1, cp, sp = jnp.cos(th1), jnp.sin(th1), jnp.cos(phi), jnp.sin(phi)
+        c1p, s1p = jnp.cos(th1 - phi), jnp.sin(th1 - phi)
+        m12, m13, m23 = mc * c1, m2 * a2 * cp, m2 * length * a2 * c1p
+        M = jnp.array([
+            [m0 + m1 + m2, m12, m13],
+            [m12, m1 * a1**2 + i1 + m2 * length**2, m23],
+            [m13, m23, m2 * a2**2 + i2],
+        ])  # fmt: skip
+        bias = jnp.stack([
+            -mc * s1 * w1**2 - m2 * a2 * sp * wp**2,
+            m2 * length * a2 * s1p * wp**2 - mc * g * s1,
+            -m2 * length * a2 * s1p * w1**2 - m2 * a2 * g * sp,
+        ])  # fmt: skip
+        tau = jnp.stack([u[0], 0.0 * u[0], 0.0 * u[0]]) - damping * qd
+        return jnp.linalg.solve(P.T @ M @ P, tau - P.T @ bias)
+
+    def deriv(x, u):
+        return jnp.concatenate([x[3:], qacc(x[:3], x[3:], u)])
+
+    def dynamics(x, u, t, params):
+        k1 = deriv(x, u)
+        k2 = deriv(x + 0.5 * dt * k1, u)
+        k3 = deriv(x + 0.5 * dt * k2, u)
+        k4 = deriv(x + dt * k3, u)
+        return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    return dynamics
+
+
+def cart_double_pendulum(
+    horizon: int = 100,
+    dynamics: str = "jax",
+    tilt: float = 0.1,
+    position_weight: float = 1.0,
+    angle_weight: float = 10.0,
+    velocity_weight: float = 0.1,
+    control_weight: float = 0.01,
+    terminal_weight: float = 100.0,
+) -> TrajOptTask:
+    """Hold a double pendulum on a cart upright (``envs/assets/
+    cart_double_pendulum.xml``, RK4, ``dt = 0.02``, ``|force| <= 30``) from
+    the first link tilted by ``tilt`` rad, at rest.
+
+    ``x = [cart, angle 1, angle 2 (relative), velocities]``, goal 0. Running
+    cost rate ``1/2 (w_x c^2 + w_q (q_1^2 + q_2^2) + w_v |qd|^2 + r u^2)``,
+    terminal ``1/2 w_T (|q|^2 + 0.1 |qd|^2)``. From zero controls the roll-out
+    falls (single shooting's start); the task's state guess for ``fddp`` is
+    the start state held at every node (crocoddyl's usual ``[x0] * (T+1)``).
+
+    ``dynamics="jax"`` (the default) steps the model's pure-JAX twin
+    (:func:`cart_double_pendulum_jax_dynamics`: the MJCF's own constants, equal
+    to ``mj_step`` to rounding; autodiff derivatives, compiled in seconds);
+    ``"mjx"`` one ``mjx.step`` (``mjx_autodiff`` through RK4, whose
+    compilation took 252 s on two loaded cores; MuJoCo's finite differences
+    refuse RK4). ``load_model("cart_double_pendulum")`` replays a solution
+    natively.
+    """
+    mj_model = load_model("cart_double_pendulum")
+    if dynamics not in ("mjx", "jax"):
+        raise ValueError(f"unknown cart_double_pendulum dynamics {dynamics!r}; "
+                         "valid: mjx, jax")  # fmt: skip
+
+    def cost(x, u, t, p):
+        q, qd = x[:3], x[3:]
+        return 0.5 * (
+            p["w_x"] * q[0] ** 2
+            + p["w_q"] * (q[1] ** 2 + q[2] ** 2)
+            + p["w_v"] * qd @ qd
+            + p["r"] * u[0] ** 2
+        )
+
+    def terminal_cost(x, p):
+        return 0.5 * p["w_T"] * (x[:3] @ x[:3] + 0.1 * x[3:] @ x[3:])
+
+    params = cost_params(
+        w_x=position_weight,
+        w_q=angle_weight,
+        w_v=velocity_weight,
+        r=control_weight,
+        w_T=terminal_weight,
+    )
+    twin = cart_double_pendulum_jax_dynamics(mj_model) if dynamics == "jax" else None
+    problem = mjx_problem(
+        mj_model, cost, terminal_cost, None, horizon, dynamics=twin, native=twin is None
+    )
+    x0 = np.array([0.0, float(tilt), 0.0, 0.0, 0.0, 0.0])
+    return TrajOptTask(
+        "cart_double_pendulum",
+        problem,
+        params,
+        x0,
+        np.zeros(6),
+        ("cart [m]", "angle 1 [rad]", "angle 2 [rad]", "cart vel [m/s]",
+         "angle 1 vel [rad/s]", "angle 2 vel [rad/s]"),  # fmt: skip
+        ("force [N]",),
+        state_guess=np.tile(x0, (int(horizon) + 1, 1)),
     )

@@ -87,6 +87,7 @@ ALGORITHMS: dict[str, AlgoEntry] = {
     "ilqg": _trajopt_entry("iLQG, thesis Table 8.1 / eqs 8.6-8.7"),
     "ddp": _trajopt_entry("DDP, thesis eq. 2.92"),
     "sddp": _trajopt_entry("stochastic DDP, thesis eq. 2.89"),
+    "fddp": _trajopt_entry("feasibility-driven DDP (Mastalli et al. 2020)"),
 }
 
 

@@ -54,6 +54,7 @@ _INT_MAX = 2**31
 _PER_BLOCK = {"algo.noise"}
 _ALSO_LIST = {"task.moment_arms"}
 _UNCHECKED = {"algo.per_dof"}  # a tuned file's table by task.dof
+_UNCHECKED |= {"compile_cache"}  # issue 34: auto, a folder or null (pijax._xla)
 # Optional settings (default null) that are scalars when given.
 _NULLABLE_NUMBER = {"task.duration", "algo.gamma", "debug.stop_after"}
 
@@ -383,6 +384,8 @@ def validate_job(cfg: dict, out_dir, choices: dict | None = None):
 
     check_config(cfg, choices)
     _set_precision(cfg)
+    # issue 34: JAX's persistent compilation cache (config.yaml compile_cache)
+    pijax._xla.compilation_cache(cfg.get("compile_cache", "auto"))
     built = build(cfg)
     check_out_dir(out_dir)
     if built[0] == "policy_search":

@@ -1,4 +1,7 @@
-"""Runner for the model-based family (ilqr, ilqg, ddp, sddp) on trajopt tasks.
+"""Runner for the model-based family (ilqr, ilqg, ddp, sddp, fddp) on trajopt tasks.
+
+``fddp`` also takes ``algo.init_states`` (:data:`INIT_STATES`): the initial
+state trajectory of its multiple shooting.
 
 ``experiments.run`` calls :func:`run` for algorithms of kind ``"trajopt"``; it
 writes ``metrics.json`` (atomically), ``trajectories.png``, ``cost.png`` and
@@ -31,6 +34,61 @@ def float64(cfg: dict) -> bool:
     return bool(cfg.get("x64", False) or (cfg.get("algo") or {}).get("x64", False))
 
 
+# algo.init_states of fddp: where its initial state trajectory comes from
+INIT_STATES = {
+    "task": "the task's guess (TrajOptTask.state_guess), else the roll-out",
+    "rollout": "the roll-out of the initial controls (single shooting's start)",
+    "start": "the start state x0 at every node",
+    "goal": "the goal state at every node",
+}
+
+
+def initial_states(cfg: dict, task, dtype):
+    """The ``X0: [T+1, n]`` (or None: the roll-out) of ``algo.init_states``."""
+    choice = cfg.get("init_states")
+    if choice is None:
+        return None
+    T = task.problem.horizon
+    if choice == "task":
+        guess = getattr(task, "state_guess", None)
+        return None if guess is None else jnp.asarray(guess, dtype)
+    if choice == "start":
+        return jnp.tile(jnp.asarray(task.x0, dtype), (T + 1, 1))
+    if choice == "goal":
+        return jnp.tile(jnp.asarray(task.goal, dtype), (T + 1, 1))
+    return None  # rollout
+
+
+def _check_init_states(cfg: dict) -> None:
+    choice = cfg.get("init_states")
+    if choice is None:
+        return
+    if choice not in INIT_STATES:
+        raise ValueError(
+            f"algo.init_states must be one of {', '.join(INIT_STATES)} (got {choice!r})"
+        )
+    from pijax.trajopt.solver import SHOOTING_VARIANTS
+
+    if cfg["name"] not in SHOOTING_VARIANTS:
+        raise ValueError(f"algo.init_states is a setting of algo=fddp only "
+                         f"(algo={cfg['name']})")  # fmt: skip
+
+
+def compiled_and_timed(fn, *args):
+    """Compile ``fn`` ahead of time for ``args`` and call it once:
+    ``(result, compile_and_first_call_s, first_call_s)``, one solve (a
+    function without ``.lower``, not jitted, runs twice as :func:`timed`)."""
+    if not hasattr(fn, "lower"):
+        return timed(fn, *args)
+    t0 = time.perf_counter()
+    compiled = fn.lower(*args).compile()
+    compile_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    out = jax.block_until_ready(compiled(*args))
+    call_s = time.perf_counter() - t0
+    return out, compile_s + call_s, call_s
+
+
 def timed(fn, *args):
     """Call ``fn(*args)`` twice (the first compiles); returns
     ``(result, first_call_s, second_call_s)``."""
@@ -55,6 +113,7 @@ def settings(cfg: dict):
     """
     from pijax.trajopt import SolverConfig, solver_params
 
+    _check_init_states(cfg)
     static = {k: cfg[k] for k in _STATIC if cfg.get(k) is not None}
     config = SolverConfig(variant=cfg["name"], **static)
     numbers = {k: cfg[k] for k in _NUMBERS if cfg.get(k) is not None}
@@ -151,8 +210,10 @@ def run(cfg, out_dir) -> dict:
     dtype = jnp.result_type(float)
     x0 = jnp.asarray(task.x0, dtype)
     U0 = task.initial_controls(dtype)
+    X0 = initial_states(algo_cfg, task, dtype)  # fddp's guess (None: roll-out)
+    args = (x0, U0, task.params, sp) + (() if X0 is None else (X0,))
 
-    res, compile_s, wall_s = timed(solver, x0, U0, task.params, sp)
+    res, compile_s, wall_s = compiled_and_timed(solver, *args)
 
     iterations = int(res.iterations)
     history = np.asarray(res.cost_history)[: iterations + 1]
@@ -167,8 +228,9 @@ def run(cfg, out_dir) -> dict:
         "precision": jnp.dtype(dtype).name,
         "derivatives": resolved.derivatives,
         "box": resolved.box,
+        "init_states": "rollout" if X0 is None else algo_cfg.get("init_states"),
         "status": STATUS_NAMES[status],
-        "wall_time_s": wall_s,
+        "wall_time_s": wall_s,  # one solve (the compiled executable's first call)
         "compile_and_first_solve_s": compile_s,
         "time_per_iteration_s": wall_s / max(iterations, 1),
         "final_mu": float(res.mu),

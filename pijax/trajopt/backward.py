@@ -170,6 +170,7 @@ def backward_pass(
     newton=1.0,
     lanes: bool = False,
     step_terms=None,
+    gaps=None,
 ) -> BackwardResult:
     """Reverse scan over ``T`` steps from ``V_T = h`` (thesis Table 8.1).
 
@@ -209,6 +210,13 @@ def backward_pass(
             for one problem inside the loop was faster on the unicycle
             (-13 %) but slower on the pure-JAX pendulum (iLQR solve 15 -> 19
             ms, DDP 8 -> 16 ms), and 3-5x slower through an MJX step.
+        gaps: multiple shooting (FDDP, :mod:`pijax.trajopt.fddp`): the
+            defects ``f_t = x_t(rollout of the previous node) - X_t``,
+            ``[T+1, n]`` (``f_0`` for the start node), or None (a feasible
+            trajectory). The value gradient of each node is taken at the end
+            of the incoming interval, ``V_x + V_xx f_t`` (the local model of
+            ``dx_{t+1} = A dx_t + B du_t + f_{t+1}``; Mastalli et al. 2020,
+            eq. 9), and the returned ``Vx`` are those.
 
     Under ``jax.vmap`` the pass without box-QP, eigenvalue fix and noise terms
     (iLQR, DDP) runs with the batch axis moved last
@@ -221,26 +229,28 @@ def backward_pass(
     def steps_a_trip(default, inside=False):  # with ``unroll`` or this default
         steps = default if unroll is None else unroll
 
-        def run(lin, U, k_warm, mu, newton):
+        def run(lin, U, k_warm, mu, newton, gaps=None):
             if step_terms is not None and not inside:  # every step first
                 lin = expand_steps(lin, U, step_terms)
             return _pass(
                 lin, U, k_warm, mu, newton, lam, lower, upper, expansion, eig_fix,
                 use_boxqp, boxqp_iterations, steps, step_terms if inside else None,
+                gaps,
             )  # fmt: skip
 
         return run
 
+    args = (lin, U, k_warm, mu, newton) + (() if gaps is None else (gaps,))
     if not runs_batch_last(lin, expansion, m, eig_fix, use_boxqp):
         if lanes:
             raise ValueError("lanes: only the pass without box-QP, eigenvalue fix "
                              "and noise terms takes trailing batch axes")  # fmt: skip
-        return steps_a_trip(1)(lin, U, k_warm, mu, newton)
+        return steps_a_trip(1)(*args)
     one = steps_a_trip(UNROLL_ONE)
     batched = steps_a_trip(UNROLL_BATCHED, inside=True)
     if lanes:
-        return batched(lin, U, k_warm, mu, newton)
-    return batch_last(one, batched)(lin, U, k_warm, mu, newton)
+        return batched(*args)
+    return batch_last(one, batched)(*args)
 
 
 def runs_batch_last(lin: Linearization, expansion: Expansion, m: int,
@@ -310,7 +320,7 @@ def _reverse_until_failure(body, init, xs, unroll=1):
 
 def _pass(
     lin, U, k_warm, mu, newton, lam, lower, upper, expansion, eig_fix, use_boxqp,
-    boxqp_iterations, unroll, step_terms=None,
+    boxqp_iterations, unroll, step_terms=None, gaps=None,
 ) -> BackwardResult:  # fmt: skip
     """The scan of :func:`backward_pass`; arrays may carry trailing batch axes
     (``lin.hx: [n, *batch]``) on the path without box-QP, eigenvalue fix and
@@ -326,7 +336,7 @@ def _pass(
 
     def body(carry, inp):
         Vx, Vxx, dV, ok = carry
-        lin_t, u, kw = inp
+        lin_t, u, kw, gap = inp
         if step_terms is not None:
             lin_t = terms(lin_t[0], u, lin_t[1], lin.params)
         Qx, Qu, Qxx, Qux, Quu = q_terms(lin_t, Vx, Vxx, expansion, newton)
@@ -368,24 +378,27 @@ def _pass(
                 Vxx_new = Qxx + mm(tr(K), Qux)
             kHk = -jnp.sum(k * Qu, axis=0)
         Vxx_new = 0.5 * (Vxx_new + tr(Vxx_new))
+        if gap is not None:  # the gradient at the end of the incoming interval
+            Vx_new = Vx_new + mv(Vxx_new, gap)
         dV_new = dV + jnp.stack([jnp.sum(k * Qu, axis=0), 0.5 * kHk])
         # the new value (V_t) as output, not the incoming carry: no copy of
         # the carry per step
         out = (k, K, Vx_new, Vxx_new, free, Qu)
         return (Vx_new, Vxx_new, dV_new, ok & ok_t), out
 
+    hx = lin.hx if gaps is None else lin.hx + mv(lin.hxx, gaps[-1])
     init = (
-        lin.hx,
+        hx,
         lin.hxx,
         jnp.zeros((2,) + batch, lin.hx.dtype),
         jnp.ones(batch, bool),
     )
-    xs = (per_step, U, k_warm)
+    xs = (per_step, U, k_warm, None if gaps is None else gaps[:-1])
     (Vx0, Vxx0, dV, ok), outs = _reverse_until_failure(body, init, xs, unroll)
     k, K, Vx, Vxx, free, Qu = outs
     if free is None:
         free = jnp.ones_like(Qu, dtype=bool)
-    Vx = jnp.concatenate([Vx, lin.hx[None]], axis=0)  # V_0 .. V_T
+    Vx = jnp.concatenate([Vx, hx[None]], axis=0)  # V_0 .. V_T
     Vxx = jnp.concatenate([Vxx, lin.hxx[None]], axis=0)
 
     # A non-finite gain reaches V_0 through the value recursion (0 * inf and

@@ -98,7 +98,12 @@ VARIANTS: dict[str, Expansion] = {
     "ilqg": Expansion(dynamics_order=1, noise_order=1),
     "ddp": Expansion(dynamics_order=2, noise_order=0),
     "sddp": Expansion(dynamics_order=2, noise_order=2),
+    # feasibility-driven DDP (multiple shooting, pijax.trajopt.fddp): iLQR's
+    # Gauss-Newton model, as crocoddyl's SolverFDDP
+    "fddp": Expansion(dynamics_order=1, noise_order=0),
 }
+# Variants that take an initial state trajectory (multiple shooting).
+SHOOTING_VARIANTS = ("fddp",)
 # Overshoot test of the noisy variants' line search (:func:`_machinery`): the
 # c_2 of a strong Wolfe curvature condition (0.9, the usual one for Newton-type
 # steps).
@@ -139,7 +144,10 @@ class SolverConfig:
     """Static solver settings (hashable; changing one recompiles).
 
     Attributes:
-        variant: ``"ilqr" | "ilqg" | "ddp" | "sddp"`` (thesis Table 2.1).
+        variant: ``"ilqr" | "ilqg" | "ddp" | "sddp"`` (thesis Table 2.1), or
+            ``"fddp"``: feasibility-driven DDP (multiple shooting from an
+            initial state trajectory, :mod:`pijax.trajopt.fddp`; with
+            ``box="boxqp"`` crocoddyl's Box-FDDP).
         derivatives: ``"autodiff" | "mjx_autodiff" | "native_fd" | "native_fd2"``,
             or ``"auto"`` (the default): follow the problem
             (:meth:`for_problem`): ``"autodiff"`` for pure-JAX dynamics; for a
@@ -207,6 +215,11 @@ class SolverConfig:
         _check_int("unroll", self.unroll, 1, optional=True)
         if not isinstance(self.eig_fix, bool):
             raise ValueError(f"eig_fix must be true or false (got {self.eig_fix!r})")
+        if self.variant in SHOOTING_VARIANTS and self.box == "clamp_step":
+            raise ValueError(
+                f"box='clamp_step' is not a mode of variant={self.variant!r}; "
+                "valid: auto, none, boxqp"
+            )
         if self.derivatives == "native_fd" and self.expansion.dynamics_order > 1:
             raise ValueError(
                 f"derivatives='native_fd' gives first-order dynamics only; "
@@ -545,6 +558,10 @@ def _machinery(
     costs less than the extra backward pass.
     """
     config = config.for_problem(problem)
+    if config.variant in SHOOTING_VARIANTS:
+        from pijax.trajopt import fddp
+
+        return fddp.machinery(problem, config, params, sp, dtype)
     expansion = config.expansion
     eps = jnp.finfo(dtype).eps
     lower, upper = problem.bounds(dtype)
@@ -705,7 +722,8 @@ def _machinery(
     def warm(s: _State):  # the box-QP's warm start (unused without the box-QP)
         return s.k if carry_k else jnp.zeros_like(s.U)
 
-    def init(x0, U0) -> _State:
+    def init(x0, U0, X0=None) -> _State:
+        del X0  # single shooting (checked by _check_states)
         U0 = jnp.clip(U0, lower, upper) if clip else U0
         X0 = rollout(problem, x0, U0, params)
         J0 = trajectory_cost(problem, X0, U0, params)
@@ -1011,20 +1029,44 @@ def _machinery(
     return init, body, finish
 
 
+def _check_states(config: SolverConfig, X0, shape) -> None:
+    """An initial state trajectory only for a shooting variant, of ``shape``."""
+    if X0 is None:
+        return
+    if config.variant not in SHOOTING_VARIANTS:
+        raise ValueError(
+            f"an initial state trajectory needs variant='fddp' (got {config.variant!r})"
+        )
+    if tuple(jnp.shape(X0)) != tuple(shape):
+        raise ValueError(
+            f"initial states must have shape {tuple(shape)} (got {jnp.shape(X0)})"
+        )
+
+
 def solve(
-    problem: Problem, config: SolverConfig, x0, U0, params, sp: SolverParams
+    problem: Problem,
+    config: SolverConfig,
+    x0,
+    U0,
+    params,
+    sp: SolverParams,
+    X0=None,
 ) -> TrajOptResult:
-    """Run the solver from ``x0: [n]`` and initial controls ``U0: [T, m]``.
+    """Run the solver from ``x0: [n]`` and initial controls ``U0: [T, m]``
+    (``variant="fddp"``: and optionally initial states ``X0: [T+1, n]``,
+    whose first row is replaced by ``x0``; None: the roll-out of ``U0``).
 
     Never raises inside ``jit``: failures are reported in ``status``.
     """
+    _check_states(config, X0, (U0.shape[0] + 1, x0.shape[0]))
     init, body, finish = _machinery(problem, config, params, sp, x0.dtype)
-    state = jax.lax.while_loop(lambda s: ~s.done, body, init(x0, U0))
+    state = jax.lax.while_loop(lambda s: ~s.done, body, init(x0, U0, X0))
     return finish(state)
 
 
 def make_solver(problem: Problem, config: SolverConfig) -> Callable:
-    """Validate settings, then return ``jit(solve)`` as ``f(x0, U0, params, sp)``.
+    """Validate settings, then return ``jit(solve)`` as
+    ``f(x0, U0, params, sp, X0=None)`` (``X0``: initial states of ``fddp``).
 
     Raises:
         ValueError: invalid provider / variant / box mode for this problem.
@@ -1035,8 +1077,8 @@ def make_solver(problem: Problem, config: SolverConfig) -> Callable:
         raise ValueError(f"box={config.box!r} needs a problem with control bounds")
 
     @jax.jit
-    def run(x0, U0, params, sp):
-        return solve(problem, config, x0, U0, params, sp)
+    def run(x0, U0, params, sp, X0=None):
+        return solve(problem, config, x0, U0, params, sp, X0)
 
     return run
 
@@ -1066,8 +1108,9 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int | None 
     so that no problem waits for another's search.
 
     Returns:
-        ``f(X0: [N, n], U0: [T, m], params, sp) -> TrajOptResult`` (leading
-        axis ``N``), a Python function around jitted pieces.
+        ``f(X0: [N, n], U0: [T, m], params, sp, XS=None) -> TrajOptResult``
+        (leading axis ``N``; ``XS: [N, T+1, n]`` initial states of ``fddp``),
+        a Python function around jitted pieces.
     """
     make_solver(problem, config)  # validates
     if chunk is not None:
@@ -1078,8 +1121,11 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int | None 
         return _machinery(problem, config, params, sp, dtype, lean_gains=True)
 
     @jax.jit
-    def init(X0, U0, params, sp):
-        return jax.vmap(lambda x0: pieces(params, sp, X0.dtype)[0](x0, U0))(X0)
+    def init(X0, U0, params, sp, XS):
+        def one(x0, xs):
+            return pieces(params, sp, X0.dtype)[0](x0, U0, xs)
+
+        return jax.vmap(one, in_axes=(0, None if XS is None else 0))(X0, XS)
 
     @jax.jit
     def advance(states, idx, n_real, params, sp):
@@ -1112,8 +1158,13 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int | None 
     def finish(states, params, sp):
         return jax.vmap(pieces(params, sp, states.X.dtype)[2])(states)
 
-    def run(X0, U0, params, sp) -> TrajOptResult:
-        states = init(X0, U0, params, sp)
+    def run(X0, U0, params, sp, XS=None) -> TrajOptResult:
+        if XS is not None:
+            _check_states(config, XS[0], (U0.shape[0] + 1, X0.shape[1]))
+            if XS.shape[0] != X0.shape[0]:
+                raise ValueError(f"initial states for {X0.shape[0]} problems, "
+                                 f"got {XS.shape[0]}")  # fmt: skip
+        states = init(X0, U0, params, sp, XS)
         n = X0.shape[0]
         while True:
             active = np.flatnonzero(~np.asarray(states.done))
