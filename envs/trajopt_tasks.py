@@ -15,7 +15,6 @@ import dataclasses
 import pathlib
 from typing import Any
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -353,15 +352,11 @@ def _link_inertia_yy(mj_model, body: int) -> float:
     return float((R @ np.diag(mj_model.body_inertia[body]) @ R.T)[1, 1])
 
 
-def cart_double_pendulum_jax_dynamics(mj_model):
-    """Pure-JAX twin of ``cart_double_pendulum.xml``'s RK4 step.
-
-    Masses, centres of mass, link inertias, link length, joint damping,
-    gravity and ``dt`` are read from the MjModel; Lagrange's equations of the
-    planar cart with two links give ``qacc = M^-1 (tau - bias - b qd)``,
-    integrated by MuJoCo's classic RK4 (``mj_RungeKutta``). Equal to
-    ``mj_step`` to rounding (tests/test_fddp.py).
-    """
+def cart_double_pendulum_qacc(mj_model):
+    """``qacc(q: [3], qd: [3], u: [1]) -> [3]`` of ``cart_double_pendulum.xml``
+    in pure JAX: Lagrange's equations of the planar cart with two links, with
+    the masses, centres of mass, link inertias, link length, joint damping and
+    gravity read from the MjModel, ``qacc = M^-1 (tau - bias - b qd)``."""
     cart, l1, l2 = (mj_model.body(n).id for n in ("cart", "link1", "link2"))
     m0 = float(mj_model.body_mass[cart])
     m1, m2 = float(mj_model.body_mass[l1]), float(mj_model.body_mass[l2])
@@ -370,7 +365,6 @@ def cart_double_pendulum_jax_dynamics(mj_model):
     i1, i2 = _link_inertia_yy(mj_model, l1), _link_inertia_yy(mj_model, l2)
     damping = jnp.asarray(mj_model.dof_damping, float)
     g = -float(mj_model.opt.gravity[2])
-    dt = float(mj_model.opt.timestep)
 
     mc = m1 * a1 + m2 * length
     P = jnp.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 1.0]])
@@ -396,6 +390,17 @@ def cart_double_pendulum_jax_dynamics(mj_model):
         ])  # fmt: skip
         tau = jnp.stack([u[0], 0.0 * u[0], 0.0 * u[0]]) - damping * qd
         return jnp.linalg.solve(P.T @ M @ P, tau - P.T @ bias)
+
+    return qacc
+
+
+def cart_double_pendulum_jax_dynamics(mj_model):
+    """Pure-JAX twin of ``cart_double_pendulum.xml``'s step:
+    :func:`cart_double_pendulum_qacc` integrated by MuJoCo's classic RK4
+    (``mj_RungeKutta``) over ``opt.timestep``. Equal to ``mj_step`` to
+    rounding (tests/test_fddp.py)."""
+    qacc = cart_double_pendulum_qacc(mj_model)
+    dt = float(mj_model.opt.timestep)
 
     def deriv(x, u):
         return jnp.concatenate([x[3:], qacc(x[:3], x[3:], u)])
@@ -473,8 +478,14 @@ def cart_double_pendulum(
         params,
         x0,
         np.zeros(6),
-        ("cart [m]", "angle 1 [rad]", "angle 2 [rad]", "cart vel [m/s]",
-         "angle 1 vel [rad/s]", "angle 2 vel [rad/s]"),  # fmt: skip
+        (
+            "cart [m]",
+            "angle 1 [rad]",
+            "angle 2 [rad]",
+            "cart vel [m/s]",
+            "angle 1 vel [rad/s]",
+            "angle 2 vel [rad/s]",
+        ),  # fmt: skip
         ("force [N]",),
         state_guess=np.tile(x0, (int(horizon) + 1, 1)),
     )

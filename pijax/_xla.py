@@ -71,7 +71,9 @@ def enable_compilation_cache(path=None, min_compile_time_s: float = 0.0):
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise ValueError(f"compile_cache folder {folder} cannot be created: {e}") from None
+        raise ValueError(
+            f"compile_cache folder {folder} cannot be created: {e}"
+        ) from None
     if not os.access(folder, os.W_OK | os.X_OK):
         raise ValueError(f"compile_cache folder {folder} is not writable")
     jax.config.update("jax_enable_compilation_cache", True)

@@ -48,9 +48,13 @@ PAIRS = [
 # pi_control's pre-flight checks eq. 4.58 by differentiating the finger's MJX
 # model op by op (13-16 s a task, the same in the CLI): left to the full check.
 SLOW_PREFLIGHT = {("finger_flex", "pi_control"), ("finger_tap", "pi_control")}
-FAST_PAIRS = [p for p in PAIRS if p not in SLOW_PREFLIGHT]
+# Pairs the runner refuses in pre-flight (exit 2, one line), by design:
+# path-integral control needs control-affine dynamics (eq. 4.2), which an RK4
+# step is not.
+REFUSED = {("cart_double_pendulum", "pi_control"): "not control-affine"}
+FAST_PAIRS = [p for p in PAIRS if p not in SLOW_PREFLIGHT and p not in REFUSED]
 # Model-based solvers whose job is a certified optimum on these tasks.
-SOLVERS = ("ilqr", "ilqg", "ddp", "sddp")
+SOLVERS = ("ilqr", "ilqg", "ddp", "sddp", "fddp")
 CERTIFIED_TASKS = ("pendulum", "cartpole", "unicycle")
 
 
@@ -101,8 +105,16 @@ def test_every_task_alone_picks_an_algorithm_that_solves_it(task, keep_precision
     assert TASK_KIND_FOR_FAMILY[ALGORITHMS[algo].kind] == envs.TASKS[task].kind
     assert choices["algo"] == algo  # the tuned file follows the chosen algorithm
     if envs.TASKS[task].kind == "trajopt":
-        expected = "ilqr" if task == "unicycle" else "ilqg"
-        assert algo == expected
+        expected = {"unicycle": "ilqr", "cart_double_pendulum": "fddp"}
+        assert algo == expected.get(task, "ilqg")
+
+
+@pytest.mark.parametrize("task,algo", sorted(REFUSED))
+def test_refused_pairs_fail_preflight_with_one_line(task, algo, tmp_path):
+    plain, choices = _composed_with_choices([f"task={task}", f"algo={algo}"])
+    with pytest.raises(ValueError, match=REFUSED[(task, algo)]):
+        runner.validate_job(plain, tmp_path / "o", choices)
+    assert not (tmp_path / "o").exists()
 
 
 def _cli(args, out: pathlib.Path, timeout=3000):
@@ -192,6 +204,9 @@ def _full_param(task, algo):
 @pytest.mark.parametrize("task,algo", [_full_param(t, a) for t, a in PAIRS])
 def test_full_defaults(task, algo, tmp_path):
     r, m = _cli([f"task={task}", f"algo={algo}"], tmp_path / f"{task}-{algo}")
+    if (task, algo) in REFUSED:
+        assert r.returncode == 2 and REFUSED[(task, algo)] in r.stderr
+        return
     _judge(task, algo, r, m)
 
 

@@ -16,8 +16,14 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from pijax.trajopt.problem import Problem, step
-from pijax.trajopt.solver import SolverConfig, SolverParams, make_solver, solve
+from pijax.trajopt.problem import Problem, rollout, step
+from pijax.trajopt.solver import (
+    SHOOTING_VARIANTS,
+    SolverConfig,
+    SolverParams,
+    make_solver,
+    solve,
+)
 
 
 class MPCResult(NamedTuple):
@@ -35,7 +41,8 @@ class MPCResult(NamedTuple):
 
 
 def shift(U):
-    """Warm start: ``U: [T, m]`` advanced one step, the last control repeated."""
+    """Warm start: ``U: [T, m]`` (or states ``[T+1, n]``) advanced one step,
+    the last row repeated."""
     return jnp.concatenate([U[1:], U[-1:]], axis=0)
 
 
@@ -71,6 +78,11 @@ def make_mpc(
 ) -> Callable:
     """Return jitted ``mpc(x0, U0, params, sp) -> MPCResult`` over ``n_steps``.
 
+    ``variant="fddp"`` is warm-started with the shifted plan's states as well
+    (its multiple-shooting guess; the measured state replaces the first), the
+    first plan from the roll-out of ``U0``; every other variant with the
+    shifted controls.
+
     Args:
         problem: the horizon-``T`` problem re-solved at every step.
         config: solver settings (a small ``max_iterations`` suits warm starts).
@@ -84,14 +96,19 @@ def make_mpc(
             return step(problem, x, u, t, params)
         return plant(x, u, t, params)
 
+    shooting = config.variant in SHOOTING_VARIANTS
+
     @jax.jit
     def mpc(x0, U0, params, sp: SolverParams) -> MPCResult:
-        def replan(U, x, t):
-            res = solve(problem, config, x, U, params, sp)
-            return shift(res.U), res.U[0], (res.iterations, res.status)
+        def replan(c, x, t):
+            U, X = c if shooting else (c, None)
+            res = solve(problem, config, x, U, params, sp, X)
+            c = (shift(res.U), shift(res.X)) if shooting else shift(res.U)
+            return c, res.U[0], (res.iterations, res.status)
 
+        c0 = (U0, rollout(problem, x0, U0, params)) if shooting else U0
         X, U, (it, st) = closed_loop(
-            replan, lambda x, u, t: plant_step(x, u, t, params), x0, U0, n_steps
+            replan, lambda x, u, t: plant_step(x, u, t, params), x0, c0, n_steps
         )
         return MPCResult(X, U, it, st)
 
