@@ -60,6 +60,7 @@ _INT_MAX = 2**31
 _PER_BLOCK = {"algo.noise"}
 _ALSO_LIST = {"task.moment_arms"}
 _UNCHECKED = {"algo.per_dof"}  # a tuned file's table by task.dof
+_UNCHECKED |= {"compile_cache"}  # issue 34: auto, a folder or null (pijax._xla)
 # Optional settings (default null) that are scalars when given.
 _NULLABLE_NUMBER = {
     "task.duration",
@@ -421,6 +422,8 @@ def validate_job(cfg: dict, out_dir, choices: dict | None = None):
     check_config(cfg, choices)
     rundir.probe(out_dir)  # before building: a busy folder is refused at once
     _set_precision(cfg)
+    # issue 34: JAX's persistent compilation cache (config.yaml compile_cache)
+    pijax._xla.compilation_cache(cfg.get("compile_cache", "auto"))
     built = build(cfg)
     check_run_dir(cfg, out_dir)
     if built[0] == "policy_search":
