@@ -138,7 +138,7 @@ def settings(cls, given: dict, what: str) -> dict:
             name (for the messages).
 
     Returns:
-        ``given`` with tuples for list values.
+        ``given`` with floats for float fields and tuples for list values.
     """
     import dataclasses
 
@@ -146,13 +146,13 @@ def settings(cls, given: dict, what: str) -> dict:
     unknown = sorted(set(given) - set(fields))
     if unknown:
         raise ValueError(
-            f"unknown {what} key {unknown[0]!r}; "
+            f"unknown {what} setting {unknown[0]!r}; "
             f"valid keys: {', '.join(sorted(fields))}"
         )
     out = dict(given)
     for key, value in given.items():
         default = fields[key].default
-        name = f"{what} {key}"
+        name = f"task.{key}"  # as the runner's config names it
         count = key.startswith("n_") or key == "nthread"
         if default is None and count:
             if value is not None:
@@ -165,7 +165,7 @@ def settings(cls, given: dict, what: str) -> dict:
         elif isinstance(default, float):
             if isinstance(value, bool) or not isinstance(value, numbers.Real):
                 raise ValueError(f"{name} must be a number, got {_short(value)}")
-            finite(name, value)
+            out[key] = float(finite(name, value))  # an int would reach jit as int32
         elif isinstance(default, str):
             if not isinstance(value, str):
                 raise ValueError(f"{name} must be a string, got {_short(value)}")
