@@ -227,8 +227,9 @@ def main(argv=None) -> int:
         )
         for planner in args.planners.split(","):
             replan, carry0, scan = built[planner]
-            t0 = time.perf_counter()
-            jax.block_until_ready(replan(carry0(x0), jnp.asarray(x0)))  # compile
+            t0 = time.perf_counter()  # compile: the first call's arguments, then
+            c, _ = replan(carry0(x0), jnp.asarray(x0))  # a returned carry's (its
+            jax.block_until_ready(replan(c, jnp.asarray(x0)))  # own layout)
             compile_s = time.perf_counter() - t0
             X, U, wall = native_loop(
                 model, replan, carry0(x0), x0, args.steps, push, lo, hi

@@ -1,4 +1,5 @@
-"""Model-based trajectory optimisation: iLQR, iLQG, DDP and SDDP (thesis 2.3, 8.2)."""
+"""Model-based trajectory optimisation: iLQR, iLQG, DDP and SDDP (thesis 2.3,
+8.2), and feasibility-driven DDP (FDDP, multiple shooting: :mod:`.fddp`)."""
 
 from pijax.trajopt.backward import (
     BackwardResult,
@@ -24,6 +25,7 @@ from pijax.trajopt.solver import (
     DIVERGED,
     INFEASIBLE_BOX,
     MAX_ITERATIONS,
+    SHOOTING_VARIANTS,
     STALLED,
     STATUS_NAMES,
     VARIANTS,
@@ -44,6 +46,7 @@ __all__ = [
     "INFEASIBLE_BOX",
     "MAX_ITERATIONS",
     "PROVIDERS",
+    "SHOOTING_VARIANTS",
     "STALLED",
     "STATUS_NAMES",
     "VARIANTS",

@@ -77,9 +77,9 @@ class FDDPState(NamedTuple):
     gaps: jax.Array  # [T+1, n] defects f_t (0 where feasible)
     feasible: jax.Array  # [] bool: every gap closed
     lin: Linearization | None  # carried only where dear (host / MJX)
-    k: jax.Array
-    K: jax.Array
-    Vxx: jax.Array
+    k: jax.Array | None  # (None: recomputed in finish)
+    K: jax.Array | None  # (None: recomputed in finish)
+    Vxx: jax.Array | None  # (None: recomputed in finish)
     mu: jax.Array
     delta: jax.Array
     cost: jax.Array
@@ -118,10 +118,14 @@ def shooting_rollout(problem: Problem, X, U, k, K, gaps, alpha, params, lower,
     return jnp.concatenate([X[:1], Xn], axis=0), Un
 
 
-def machinery(problem: Problem, config, params, sp, dtype):
+def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
     """``init(x0, U0, X0=None) -> FDDPState``, ``body(state) -> FDDPState`` and
     ``finish(state) -> TrajOptResult`` (the pieces of
-    :func:`pijax.trajopt.solver._machinery`)."""
+    :func:`pijax.trajopt.solver._machinery`). With ``lean_gains`` (the batch
+    solver) the gains and value Hessians are not carried but come from one
+    backward pass at the final iterate in ``finish`` (for a certified
+    solution the last iteration's numbers; the box-QP's warm start ``k`` is
+    carried where it is used)."""
     from pijax.trajopt import solver as S
 
     config = config.for_problem(problem)
@@ -132,6 +136,8 @@ def machinery(problem: Problem, config, params, sp, dtype):
     clip = problem.bounded and config.box != "none"
     lean = config.derivatives == "autodiff"  # recomputed, not carried
     inf = jnp.full_like(lower, jnp.inf)
+    carry_K = not (lean and lean_gains)
+    carry_k = carry_K or use_boxqp
 
     def lin_of(X, U):
         return linearize(
@@ -158,9 +164,9 @@ def machinery(problem: Problem, config, params, sp, dtype):
             gaps=gaps,
             feasible=feasible,
             lin=None if lean else lin_of(X, U0),
-            k=jnp.zeros_like(U0),
-            K=jnp.zeros((T, m, n), dtype),
-            Vxx=jnp.zeros((T + 1, n, n), dtype),
+            k=jnp.zeros_like(U0) if carry_k else None,
+            K=jnp.zeros((T, m, n), dtype) if carry_K else None,
+            Vxx=jnp.zeros((T + 1, n, n), dtype) if carry_K else None,
             mu=sp.mu_init,
             delta=jnp.ones((), dtype),
             cost=J0,
@@ -173,19 +179,24 @@ def machinery(problem: Problem, config, params, sp, dtype):
             rechecked=jnp.zeros((), bool),
         )
 
-    def body(s: FDDPState) -> FDDPState:
-        live = ~s.done
+    def pass_at(s: FDDPState):
+        """The gap-aware backward pass at ``s``: ``(gaps used, result)``."""
         lin = lin_of(s.X, s.U) if lean else s.lin
         f = jnp.where(s.feasible, 0.0, s.gaps)
         # Box-FDDP: the box-QP once feasible, unconstrained gains before
         lo = jnp.where(s.feasible, lower, -inf)
         hi = jnp.where(s.feasible, upper, inf)
-        bwd = backward_pass(
-            lin, s.U, s.mu, sp.eig_lambda, lo, hi, s.k, expansion,
+        warm = s.k if carry_k else jnp.zeros_like(s.U)
+        return f, backward_pass(
+            lin, s.U, s.mu, sp.eig_lambda, lo, hi, warm, expansion,
             eig_fix=config.eig_fix, use_boxqp=use_boxqp,
             boxqp_iterations=config.boxqp_iterations, unroll=config.unroll,
             gaps=f,
         )  # fmt: skip
+
+    def body(s: FDDPState) -> FDDPState:
+        live = ~s.done
+        f, bwd = pass_at(s)
         mu, delta = s.mu, s.delta
         retry = live & ~bwd.ok & (s.mu <= sp.mu_max)  # one attempt per trip
         J_cur = s.cost
@@ -303,9 +314,9 @@ def machinery(problem: Problem, config, params, sp, dtype):
             gaps=gaps,
             feasible=kept(feasible, s.feasible),
             lin=lin_next,
-            k=jnp.where(new_bwd, bwd.k, s.k),
-            K=jnp.where(new_bwd, bwd.K, s.K),
-            Vxx=jnp.where(new_bwd, bwd.Vxx, s.Vxx),
+            k=jnp.where(new_bwd, bwd.k, s.k) if carry_k else None,
+            K=jnp.where(new_bwd, bwd.K, s.K) if carry_K else None,
+            Vxx=jnp.where(new_bwd, bwd.Vxx, s.Vxx) if carry_K else None,
             mu=kept(mu, s.mu),
             delta=kept(delta, s.delta),
             cost=kept(cost, s.cost),
@@ -319,17 +330,21 @@ def machinery(problem: Problem, config, params, sp, dtype):
         )
 
     def finish(s: FDDPState):
+        k, K, Vxx = s.k, s.K, s.Vxx
+        if not carry_K:  # one backward pass at the final iterate
+            _, bwd = pass_at(s)
+            k, K, Vxx = bwd.k, bwd.K, bwd.Vxx
         return S.TrajOptResult(
             X=s.X,
             U=s.U,
-            k=s.k,
-            K=s.K,
+            k=k,
+            K=K,
             cost=s.cost,
             cost_history=s.history,
             iterations=s.it,
             mu=s.mu,
             status=s.status,
-            Vxx=s.Vxx,
+            Vxx=Vxx,
             expected_reduction=s.expected,
             grad=s.grad,
         )

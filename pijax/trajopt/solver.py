@@ -1,4 +1,7 @@
-"""iLQR, iLQG, DDP and stochastic DDP as one jit-compiled solver (thesis Table 8.1).
+"""iLQR, iLQG, DDP and stochastic DDP as one jit-compiled solver (thesis Table 8.1),
+and FDDP (``variant="fddp"``, multiple shooting from initial states
+``solver(x0, U0, params, sp, X0)``: :mod:`pijax.trajopt.fddp`, whose loop
+shares this module's statuses, certificate and ``mu`` schedule).
 
     solver = make_solver(problem, SolverConfig(variant="ddp"))
     result = solver(x0, U0, params, solver_params())      # jitted
@@ -561,7 +564,7 @@ def _machinery(
     if config.variant in SHOOTING_VARIANTS:
         from pijax.trajopt import fddp
 
-        return fddp.machinery(problem, config, params, sp, dtype)
+        return fddp.machinery(problem, config, params, sp, dtype, lean_gains)
     expansion = config.expansion
     eps = jnp.finfo(dtype).eps
     lower, upper = problem.bounds(dtype)
