@@ -9,8 +9,17 @@ thesis's experiments come from -- the PI2 Matlab tutorial
 (``runPI2Learning.m``, ``viapoint.m``, Schaal 2010) and its DMP ``dcp.m``
 (Schaal, Ijspeert, Hoffmann 2007):
 
-* ``dt = 0.01`` s, Euler integration (``runPI2Learning.m``: "the integration
-  time step is set fixed to 10 milli seconds");
+* ``dt = 0.01`` s (``runPI2Learning.m``: "the integration time step is set
+  fixed to 10 milli seconds"). The lab's ``dcp.m`` integrates with explicit
+  Euler (position from the old velocity); pijax keeps its one DMP integrator,
+  semi-implicit Euler (:mod:`pijax.dmp`: velocity first, then position), for
+  every DMP task. Measured effect (exact optima of the noiseless costs, issue
+  29, ``control_dt`` on): explicit Euler lowers the optima by 18 % on the
+  reach (4439 against 5382), 12 % on the 1-DOF via-point (1.140e5 against
+  1.297e5) and 6 % at 10 DOF (8493 against 9016), and moves neither the
+  via-point passage (y(300 ms) 0.2529 against 0.2533) nor the reach's end
+  point by more than 0.01 (0.920 against 0.910); the gaps to the thesis's
+  numbers that remain (results/summary.md) are larger than this;
 * ``alpha_z = 25``, ``beta_z = alpha_z / 4``, ``alpha_x = alpha_z / 3``
   (``dcp.m`` ``init``: "chosen for critical damping");
 * time constant ``tau = 1`` s for the 0.5 s movement (``dcp.m`` ``run``:
@@ -26,11 +35,21 @@ thesis's experiments come from -- the PI2 Matlab tutorial
   thesis Table 6.1: "dt was absorbed as a constant multiplier in the cost
   terms"), the parameter cost ``theta^T R theta`` weighted by ``dt``
   (``control_dt``; ``R = 10000 dt = 100`` for eq. 6.28), the acceleration and
-  point costs (via-point, ``phi``) not. Measured (exact optima of the noiseless
-  costs): with ``control_dt`` the 1-DOF via-point optimum passes
-  ``y(300 ms) = 0.253`` (thesis 6.4.2: every algorithm passes through
-  ``G = 0.25``; without it 0.324), and the N-DOF optima are 9016 / 1634 at
-  10 / 50 DOF, the thesis's PI2 results 15700 / 2800 being 1.7x those;
+  point costs (via-point, ``phi``) not. The lab's ``viapoint.m`` and Table
+  6.1 state no ``dt`` on the parameter cost (Table 6.1 says only that ``dt``
+  "was absorbed as a constant multiplier in the cost terms"); pijax keeps it
+  because of what it measures (exact optima of the noiseless costs): with
+  ``control_dt`` the 1-DOF via-point optimum passes ``y(300 ms) = 0.253``
+  (thesis 6.4.2: every algorithm passes through ``G = 0.25``; without it
+  0.324, 30 % of the way from G to the initial motion, and the optimum is
+  2.9e6 against 1.3e5), and the N-DOF optima are 9016 / 1634 at 10 / 50 DOF,
+  the thesis's PI2 results 15700 / 2800 being 1.7x those (without it 9845 at
+  10 DOF);
+* the reach's end point: eq. 6.28 charges ``1e5 (g - y_N)^2`` against the
+  acceleration and parameter costs, and under these constants its exact
+  optimum stops at ``y_N = 0.910`` (0.903 without ``control_dt``), not at
+  ``g = 1``: the learned reaches' 0.92 (results/fig6_1) is that optimum, not
+  a failure to learn;
 * DMP form ``ijspeert2013`` (see :mod:`pijax.dmp`), not ``dcp.m``'s own
   (``thesis``): measured with the lab's time constants, the ``thesis`` form's
   minimum-jerk weights are ~500, the ``5000 theta^T theta`` of eq. 6.28 makes

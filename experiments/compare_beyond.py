@@ -40,7 +40,7 @@ from experiments.repro.report import THESIS_TABLE
 from pijax import engine
 
 ALGOS = ("pi2", "pi2_cma", "pibb", "cmaes")
-LABELS = {"pi2": "PI2", "pi2_cma": "PI2-CMA", "pibb": "PI^BB", "cmaes": "CMA-ES"}
+LABELS = {a: plots.ALGO_LABELS[a] for a in ALGOS}
 # (label, task name, task overrides, updates (None: the task's), runs per
 # algorithm (default --runs)). Kept small for a shared 2-core machine; the
 # 50-DOF CMA-ES (a full 500 x 500 covariance, one eigendecomposition per
@@ -201,7 +201,7 @@ def rhythmic_figure(path, per_algo: dict) -> None:
             if stage == "initial" and not first:
                 continue
             label = "initial (imitation)" if stage == "initial" else LABELS[algo]
-            style = dict(color="0.5", ls="--") if stage == "initial" else {}
+            style = plots.ALGO_STYLES["initial" if stage == "initial" else algo]
             ax_p.plot(d["y"][:, 0], d["y"][:, 1], label=label, lw=1, **style)
             ax_t.plot(d["t"], d["y"][:, 1], label=label, lw=1, **style)
         first = False
@@ -300,14 +300,16 @@ def main(argv=None) -> None:
             )
         results[label] = per_algo
         curves = {
-            LABELS[a]: {"rollouts": r["rollouts"], "mean": r["mean"], "std": r["std"]}
+            LABELS[a]: {
+                "rollouts": r["rollouts"],
+                "mean": r["mean"],
+                "std": r["std"],
+                "algo": a,
+            }
             for a, r in per_algo.items()
         }
         slug = label.replace(" ", "_")
-        fig, ax = plots.plt.subplots(figsize=(6, 4))
-        plots.learning_curves(ax, curves, title=label)
-        ax.set_yscale("log")
-        plots.save_figure(fig, out / f"{slug}.png")
+        plots.plot_learning_curve(out / f"{slug}.png", curves, title=label)
         if name == "rhythmic_viapoint":
             rhythmic_figure(out / f"{slug}_paths.png", per_algo)
     wall = time.perf_counter() - t_start

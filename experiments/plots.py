@@ -7,7 +7,8 @@ or ``matplotlib.use`` before); importing this module changes nothing.
 
 Curves that may overlap (several algorithms converging to the same motion)
 get distinct colours, dash patterns and widths (:func:`line_style`), drawn
-widest first, so each stays visible and every one has its legend entry.
+widest first, so each stays visible and every one has its legend entry. An
+algorithm keeps one colour and line style in every figure (:data:`ALGO_STYLES`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,43 @@ import numpy as np
 
 DASHES = ("-", "--", "-.", ":", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 1)))
 BAND_QUANTILES = (0.1, 0.9)
+
+# One colour and line style per algorithm in every figure of the repository
+# (issue 29): the reproductions, the runner's plots, compare_beyond, the arms.
+# Keys are the registry's names (and "initial" for the movement before
+# learning); grey (C7) is left for reference lines.
+ALGO_STYLES: dict[str, dict] = {
+    "initial": {"color": "0.45", "ls": (0, (3, 2))},
+    "pi2": {"color": "C0", "ls": "-"},
+    "pi2_literal": {"color": "C9", "ls": (0, (5, 1, 1, 1))},
+    "reinforce": {"color": "C1", "ls": "--"},
+    "gpomdp": {"color": "C2", "ls": "-."},
+    "enac": {"color": "C3", "ls": ":"},
+    "fd": {"color": "C4", "ls": (0, (1, 1))},
+    "power": {"color": "C5", "ls": (0, (8, 2))},
+    "pi2_cma": {"color": "C6", "ls": "--"},
+    "pibb": {"color": "C8", "ls": "-."},
+    "cmaes": {"color": "k", "ls": ":"},
+    "mppi": {"color": "C1", "ls": "-"},
+    "pi_control": {"color": "C2", "ls": "-"},
+    "ilqr": {"color": "C3", "ls": "-"},
+    "ilqg": {"color": "C4", "ls": "-"},
+    "ddp": {"color": "C5", "ls": "-"},
+    "sddp": {"color": "C6", "ls": "-"},
+}
+ALGO_LABELS: dict[str, str] = {
+    "initial": "initial",
+    "pi2": "PI2",
+    "pi2_literal": "PI2 (literal: constant noise, no reuse)",
+    "reinforce": "REINFORCE",
+    "gpomdp": "GPOMDP (PG)",
+    "enac": "eNAC",
+    "fd": "FD",
+    "power": "PoWER",
+    "pi2_cma": "PI2-CMA",
+    "pibb": "PI^BB",
+    "cmaes": "CMA-ES",
+}
 
 
 def pyplot():
@@ -37,16 +75,18 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def line_style(k: int, n: int) -> dict:
+def line_style(k: int, n: int, algo: str | None = None) -> dict:
     """Matplotlib kwargs of curve ``k`` of ``n`` that may lie on top of each other.
 
-    Colour ``C{k}``, dash pattern ``DASHES[k]`` and a width decreasing with
-    ``k`` (later, thinner curves are drawn above earlier, wider ones).
+    Colour and dash pattern: the algorithm's own (:data:`ALGO_STYLES`) when
+    ``algo`` names one, else ``C{k}`` and ``DASHES[k]``; a width decreasing
+    with ``k`` (later, thinner curves are drawn above earlier, wider ones).
     """
     width = 1.2 + 1.6 * (n - 1 - k) / max(n - 1, 1)
+    own = ALGO_STYLES.get(algo) if algo is not None else None
     return {
-        "color": f"C{k % 10}",
-        "ls": DASHES[k % len(DASHES)],
+        "color": own["color"] if own else f"C{k % 10}",
+        "ls": own["ls"] if own else DASHES[k % len(DASHES)],
         "lw": width,
         "zorder": 2 + k,
     }
@@ -69,7 +109,7 @@ def band(curve: dict, log: bool) -> tuple[np.ndarray, np.ndarray]:
     if log:
         factor = 1.0 + s / np.abs(m)
         return m / factor, m * factor
-    return m - s, m + s
+    return np.maximum(m - s, 0.0 if np.all(m >= 0) else -np.inf), m + s
 
 
 def save_figure(fig, path) -> None:
@@ -87,25 +127,63 @@ def save_figure(fig, path) -> None:
 
 
 def learning_curves(
-    ax, curves: dict[str, dict], title: str = "", yscale: str = "linear"
+    ax,
+    curves: dict[str, dict],
+    title: str = "",
+    yscale: str = "linear",
+    ymax: float | None = None,
+    ymin: float | None = None,
 ) -> None:
     """Mean noiseless cost against the number of rollouts, log x (Fig. 6.1c).
 
     ``curves[label] = {"rollouts": [U+1], "mean": [U+1], "std": [U+1]}``,
     optionally ``"runs": [R, U+1]`` (each run's curve; then the band is the
-    10-90 % range over runs, see :func:`band`). The initial cost (0 rollouts)
-    is drawn at x = 1. ``yscale``: ``"linear"`` or ``"log"``.
+    10-90 % range over runs, see :func:`band`) and ``"algo"`` (a registry
+    name: its colour and line style of :data:`ALGO_STYLES`). The initial cost
+    (0 rollouts) is drawn at x = 1. ``yscale``: ``"linear"`` (from 0) or
+    ``"log"``.
+
+    The y range ends at ``ymax`` (default 1.05x the largest initial mean
+    cost): a curve that rises above it (diverges) is cut there and marked
+    with a triangle at the roll-out count where it leaves the axis, so it
+    never rescales the plot. Bands never go below zero (nor below ``ymin``
+    on a log axis, default a fifth of the lowest mean cost).
     """
     ax.set_yscale(yscale)
+    means = [np.asarray(c["mean"], float) for c in curves.values()]
+    if ymax is None:
+        firsts = [m[0] for m in means if np.isfinite(m[0])]
+        ymax = 1.05 * max(firsts) if firsts else 1.0
+    if yscale == "log" and ymin is None:
+        pos = np.concatenate([m[np.isfinite(m) & (m > 0)] for m in means] or [[]])
+        ymin = 0.2 * float(pos.min()) if pos.size else ymax * 1e-6
+    bottom = ymin if yscale == "log" else 0.0
     for k, (label, c) in enumerate(curves.items()):
         x = np.maximum(np.asarray(c["rollouts"], float), 1.0)
-        style = line_style(k, len(curves))
-        ax.plot(x, np.asarray(c["mean"]), label=label, **style)
+        style = line_style(k, len(curves), c.get("algo"))
+        m = np.asarray(c["mean"], float)
+        out = ~(m <= ymax)  # above the axis or not finite
+        ax.plot(x, np.where(out, np.nan, m), label=label, **style)
+        if out.any():  # cut at the axis, marked where it leaves it
+            i = int(np.flatnonzero(out)[0])
+            ax.plot(
+                [x[i]],
+                [ymax],
+                marker="^",
+                ms=8,
+                color=style["color"],
+                clip_on=False,
+                zorder=10,
+                ls="none",
+            )
         lo, hi = band(c, log=yscale == "log")
+        lo = np.clip(lo, bottom, ymax)
+        hi = np.clip(np.nan_to_num(hi, nan=ymax, posinf=ymax), bottom, ymax)
         ax.fill_between(x, lo, hi, alpha=0.15, color=style["color"], lw=0)
+    ax.set_ylim(bottom, ymax)
     ax.set_xscale("log")
     ax.set_xlabel("Number of roll-outs")
-    ax.set_ylabel("Cost")
+    ax.set_ylabel("Cost" + (" (log)" if yscale == "log" else ""))
     if title:
         ax.set_title(title)
     ax.legend()
@@ -113,11 +191,17 @@ def learning_curves(
 
 
 def plot_learning_curve(
-    path, curves: dict[str, dict], title: str = "", yscale: str = "linear"
+    path, curves: dict[str, dict], title: str = "", yscale: str = "both"
 ):
-    """:func:`learning_curves` in a figure of its own; returns the figure."""
-    fig, ax = pyplot().subplots(figsize=(6, 4))
-    learning_curves(ax, curves, title, yscale)
+    """:func:`learning_curves` in a figure of its own; returns the figure.
+
+    ``yscale="both"`` (default): the thesis's linear cost axis beside a
+    log-cost panel (same data); ``"linear"`` or ``"log"``: that panel alone.
+    """
+    scales = ("linear", "log") if yscale == "both" else (yscale,)
+    fig, axes = pyplot().subplots(1, len(scales), figsize=(6 * len(scales), 4))
+    for ax, scale in zip(np.atleast_1d(axes), scales, strict=True):
+        learning_curves(ax, curves, title, scale)
     save_figure(fig, path)
     return fig
 

@@ -248,6 +248,46 @@ def run(cfg: dict, out_dir: pathlib.Path, task, learner, params) -> dict[str, An
     return write_results(cfg, out_dir, task, learner, res)
 
 
+def curve_summary(curve: np.ndarray, tail: int = 100) -> dict[str, float]:
+    """Where the mean learning curve of ``curve [R, U + 1]`` went.
+
+    Returns ``curve_start`` (mean initial cost), ``curve_min`` and
+    ``curve_min_update`` (the minimum of the mean curve and its update),
+    ``curve_end`` (after the last update) and ``curve_tail_over_min``: the
+    mean of the last ``tail`` updates over the minimum (1: the curve ends at
+    its minimum; above 1: it rose after it).
+    """
+    mean = np.mean(np.asarray(curve, float), axis=0)
+    finite = np.isfinite(mean)
+    if not finite.any():
+        nan = float("nan")
+        keys = ("curve_start", "curve_min", "curve_end", "curve_tail_over_min")
+        return {"curve_min_update": -1, **dict.fromkeys(keys, nan)}
+    k = int(np.nanargmin(np.where(finite, mean, np.inf)))
+    n = min(tail, len(mean) - 1) or 1
+    return {
+        "curve_start": float(mean[0]),
+        "curve_min": float(mean[k]),
+        "curve_min_update": k,
+        "curve_end": float(mean[-1]),
+        "curve_tail_over_min": float(np.mean(mean[-n:]) / mean[k]),
+        "curve_tail_updates": n,
+    }
+
+
+def describe_curve(m: dict) -> str:
+    """One line: the mean curve's start, minimum and end, relative to each other."""
+    if not np.isfinite(m["curve_min"]):
+        return "mean learning curve: no finite cost"
+    end, start, low = m["curve_end"], m["curve_start"], m["curve_min"]
+    return (
+        f"mean learning curve: {start:.4g} -> {end:.4g} after {m['updates']} updates "
+        f"({end / start:.3g}x the start); minimum {low:.4g} at update "
+        f"{m['curve_min_update']}; the last {m['curve_tail_updates']} updates "
+        f"average {m['curve_tail_over_min']:.3g}x the minimum"
+    )
+
+
 def write_results(cfg: dict, out_dir: pathlib.Path, task, learner, res) -> dict:
     """Write ``metrics.json``, ``result.npz`` and the plots of finished runs
     (an :class:`pijax.engine.RunResult` without grid axis); returns the metrics."""
@@ -290,6 +330,8 @@ def write_results(cfg: dict, out_dir: pathlib.Path, task, learner, res) -> dict:
         "wall_time_s": wall_time,
         "config": cfg,
     }
+    metrics.update(curve_summary(curve))
+    log.info("%s", describe_curve(metrics))
     final_theta = np.asarray(state.theta)
     metrics["task_metrics"] = task_metrics.for_runs(task, final_theta, curve[:, -1])
     io.write_npz(

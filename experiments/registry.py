@@ -49,10 +49,19 @@ def _pi2_settings(cfg: dict):
     from pijax.pi2 import PI2Config, pi2_params
 
     config = PI2Config(
-        n_rollouts=int(cfg["rollouts"]),
-        **_given(cfg, {"reuse": "n_reuse", "noise_mode": "noise_mode"}),
+        **_given(
+            cfg,
+            {
+                "rollouts": "n_rollouts",
+                "reuse": "n_reuse",
+                "anneal": "anneal",
+                "noise_mode": "noise_mode",
+                "structured": "structured",
+            },
+        )
     )
-    params = pi2_params(cfg["noise"], **_given(cfg, {"h": "h", "decay": "decay"}))
+    keys = ("h", "decay", "floor", "updates")
+    params = pi2_params(cfg["noise"], **_given(cfg, {k: k for k in keys}))
     return config, params
 
 
@@ -81,7 +90,16 @@ def _trajopt_entry(doc: str) -> AlgoEntry:
 
 ALGORITHMS: dict[str, AlgoEntry] = {
     "pi2": AlgoEntry(
-        "policy_search", _build_pi2, "PI2, thesis Table 6.1", validate=_pi2_settings
+        "policy_search",
+        _build_pi2,
+        "PI2, thesis Table 6.1, as the lab runs it (reuse, linear annealing)",
+        validate=_pi2_settings,
+    ),
+    "pi2_literal": AlgoEntry(
+        "policy_search",
+        _build_pi2,
+        "PI2, thesis Table 6.1 read literally (constant noise, no reuse)",
+        validate=_pi2_settings,
     ),
     "ilqr": _trajopt_entry("iLQR, thesis Table 2.1 (first-order dynamics)"),
     "ilqg": _trajopt_entry("iLQG, thesis Table 8.1 / eqs 8.6-8.7"),

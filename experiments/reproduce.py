@@ -31,77 +31,69 @@ from experiments.repro import figures, metrics, optimum, report, tuning
 from experiments.repro import runs as repro_runs
 
 GRADIENT = ("reinforce", "gpomdp", "enac", "fd")
-LAB_NOTE = (
-    "PI2 (lab) runs PI2 as the lab's `runPI2Learning.m` does: reuse of the best "
-    "roll-outs (here 10 new + 5 reused per update) and noise annealed to 0.1x "
-    "over the run (the lab anneals linearly, `max(0.1, (U - i) / U)`; pijax's "
-    "PI2 anneals geometrically, `decay = 0.1^(1/U)`)."
+BASELINES = ("reinforce", "gpomdp", "enac")  # the thesis's claims name these
+PI2S = ("pi2", "pi2_literal")
+PI2_NOTE = (
+    "PI2 is pijax's default, PI2 as the lab's `runPI2Learning.m` runs it: 10 "
+    "new + 5 reused roll-outs per update and the exploration std annealed "
+    "linearly, `max(0.1, (U - n - 1) / U)`; PI2 (literal) is Table 6.1 read "
+    "literally (`algo=pi2_literal`: 15 new roll-outs, constant noise)."
 )
+# Fig. 6.1d: 2 new roll-outs per update. The thesis's own remedy for the
+# fluctuation it shows (6.4.1: "adding the optimal trajectory from the previous
+# parameter update as one of the roll-outs") is PI2's reuse of the best one.
+TWO_ROLLOUTS = {"pi2": ["algo.rollouts=2", "algo.reuse=1"]}
+# Measured explanations of what does not reproduce (issue 29), in summary.md.
+NOTES: list[str] = []
 
 
-FINDINGS = [
-    "## Where the thesis's claims hold and where not (measured, lab2010)",
-    "",
-    "- Roll-outs to 10 % of the initial cost do not show PI2 3x faster than the",
-    "  best of REINFORCE / GPOMDP / eNAC: the initial cost is dominated by the",
-    "  via-point miss (1e8 (G - y)^2), which one or two gradient steps remove.",
-    "  Roll-outs to 1 % do separate the methods: on viapoint_1dof PI2 reaches",
-    "  it and REINFORCE, GPOMDP and eNAC never do (FD needs 5x, PoWER never),",
-    "  and at 10 DOF PI2 needs 2.8x fewer than the best gradient baseline",
-    "  (GPOMDP).",
-    "- PI2 with a constant noise plateaus at a level set by its noise (final",
-    "  cost 5.7x the thesis's at 10 DOF, 34x at 50 DOF): the tuning on the",
-    "  log-cost area over 200 updates picks a large noise. PI2 as the lab runs",
-    "  it (reuse + annealing) reaches 0.73x / 0.85x / 2.7x the thesis's PI2",
-    "  column at 2 / 10 / 50 DOF, the lowest cost of every algorithm at 10 and",
-    "  50 DOF and tied with PoWER at 2 DOF.",
-    "- The gradient methods at 50 DOF run with the 10-DOF tuned values (not",
-    "  tuned at 50 DOF, for time); REINFORCE and eNAC diverge there.",
-    "- reach_1dof is well conditioned under lab2010 too (Hessian condition",
-    "  number 13): PI2 reaches 10 % with 3.3x fewer roll-outs than REINFORCE",
-    "  (1.8x on the random draws before issue 15: this count moves with the",
-    "  draws), not 10x.",
-]
-
-
-def _lab_overrides(updates: int) -> list[str]:
-    return ["algo.rollouts=10", "algo.reuse=5", f"algo.decay={0.1 ** (1 / updates)}"]
-
-
-def run_all(task, algos, n_runs, updates, seed, overrides=(), lab=True):
-    """``(task, {algo: Runs})``; ``"pi2_lab"`` is PI2 with the lab's settings."""
+def run_all(task, algos, n_runs, updates, seed, overrides=()):
+    """``(task, {algo: Runs})``."""
     results, t = {}, None
     for a in algos:
         t, results[a] = repro_runs.run(task, a, n_runs, updates, seed, list(overrides))
-    if lab:
-        _, results["pi2_lab"] = repro_runs.run(
-            task, "pi2", n_runs, updates, seed, [*overrides, *_lab_overrides(updates)]
-        )
     return t, results
 
 
-def _save_curves(path, results: dict) -> None:
-    """The learning curves of ``results`` (``<algo>`` and ``<algo>__x``), so
-    that ``summary`` rebuilds results/summary.md without rerunning."""
+VIA_KEYS = ("via_error", "via_error_m", "final_position_error")
+
+
+def _save_curves(path, results: dict, task=None) -> None:
+    """The learning curves of ``results`` (``<algo>``, ``<algo>__x``, ...) and,
+    with ``task``, each run's via-point / end-point error (``<algo>__m_<key>``),
+    so that ``summary`` rebuilds results/summary.md without rerunning."""
     arrays = {a: r.curve for a, r in results.items()}
     arrays.update({f"{a}__x": r.rollouts for a, r in results.items()})
     arrays.update({f"{a}__nan": np.asarray(r.nan_rollouts) for a, r in results.items()})
+    if task is not None and hasattr(task, "metrics"):
+        for a, r in results.items():
+            per_run = [task.metrics(np.asarray(th)) for th in r.theta]
+            for key in VIA_KEYS:
+                if key in per_run[0]:
+                    arrays[f"{a}__m_{key}"] = np.asarray(
+                        [float(m[key]) for m in per_run]
+                    )
     io.write_npz(path, **arrays)
 
 
 def _load_curves(path) -> dict:
     """``{algo: Curves}`` saved by :func:`_save_curves`."""
     data = np.load(path)
-    return {
-        k: _Curves(data[k], data[f"{k}__x"], int(data[f"{k}__nan"]))
-        for k in data.files
-        if "__" not in k
-    }
+    out = {}
+    for k in data.files:
+        if "__" in k:
+            continue
+        m = {
+            f.split("__m_")[1]: data[f] for f in data.files if f.startswith(f"{k}__m_")
+        }
+        out[k] = _Curves(data[k], data[f"{k}__x"], int(data[f"{k}__nan"]), m)
+    return out
 
 
 class _Curves:
-    def __init__(self, curve, rollouts, nan_rollouts):
+    def __init__(self, curve, rollouts, nan_rollouts, task_metrics=None):
         self.curve, self.rollouts, self.nan_rollouts = curve, rollouts, nan_rollouts
+        self.task_metrics = task_metrics or {}
 
     @property
     def final(self):
@@ -114,11 +106,20 @@ def _describe(task, results) -> dict:
     return out
 
 
-def _optimum(task, results) -> float:
-    """Exact optimum of the noiseless cost: Newton from the minimum-jerk fit and
-    from PI2's final parameters of run 0 (N-DOF is not convex: the lower)."""
+def _optima(task, results) -> list:
+    """Exact optima ``(cost, theta)`` of the noiseless cost: Newton from the
+    minimum-jerk fit and from PI2's final parameters of run 0."""
     starts = [None] + [r.theta[0] for a, r in results.items() if a.startswith("pi2")]
-    return min(optimum.exact_optimum(task, s, iters=60)[0] for s in starts)
+    return [optimum.exact_optimum(task, s, iters=60) for s in starts]
+
+
+def _optimum(task, results) -> float:
+    """The lowest of :func:`_optima` (N-DOF is not convex)."""
+    return min(c for c, _ in _optima(task, results))
+
+
+def _optimum_theta(task, results):
+    return min(_optima(task, results), key=lambda o: o[0])[1]
 
 
 def _header(title, n_runs, updates, seed, wall) -> list[str]:
@@ -131,23 +132,27 @@ def _header(title, n_runs, updates, seed, wall) -> list[str]:
     ]
 
 
-def fig6_1(
-    out, runs=10, updates=1000, seed=0, algos=("pi2",) + GRADIENT, lab=True
-) -> dict:
+def fig6_1(out, runs=10, updates=1000, seed=0, algos=PI2S + GRADIENT) -> dict:
     """Fig. 6.1: reach_1dof with 15 (a-c) and 2 (d) roll-outs per update."""
     out = pathlib.Path(out) / "fig6_1"
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    task, res = run_all("reach_1dof", algos, runs, updates, seed, lab=lab)
+    task, res = run_all("reach_1dof", algos, runs, updates, seed)
     opt = _optimum(task, res)
     figures.trajectories(out / "fig6_1ab.png", _describe(task, res), "reach_1dof")
     figures.learning_curves(out / "fig6_1c.png", res, "reach_1dof, 15 roll-outs", opt)
-    _save_curves(out / "curves.npz", res)
+    _save_curves(out / "curves.npz", res, task)
     res2 = {}
-    two = ["algo.rollouts=2"]
     for a in [a for a in algos if a != "enac"]:  # eNAC needs >= 11 (thesis)
+        two = TWO_ROLLOUTS.get(a, ["algo.rollouts=2"])
         _, res2[a] = repro_runs.run("reach_1dof", a, runs, updates, seed, two)
     figures.learning_curves(out / "fig6_1d.png", res2, "reach_1dof, 2 roll-outs", opt)
+    _save_curves(out / "curves_2rollouts.npz", res2)
+    y_end = {
+        a: float(np.mean(task.describe(jnp.asarray(r.theta[0]))["y"][-1, 0]))
+        for a, r in res.items()
+    }
+    y_opt = float(task.describe(jnp.asarray(_optimum_theta(task, res)))["y"][-1, 0])
     wall = time.perf_counter() - t0
     lines = [
         *_header(
@@ -161,9 +166,19 @@ def fig6_1(
         "",
         *report.speed_table(res, opt),
         "",
-        LAB_NOTE,
+        PI2_NOTE,
+        "",
+        "End point y(0.5 s) of the learned reach (run 0): "
+        + ", ".join(f"{figures.LABELS[a]} {v:.3f}" for a, v in y_end.items())
+        + f"; of the exact optimum: {y_opt:.3f} (the goal g = 1 is charged "
+        "by eq. 6.28's 1e5 (g - y_N)^2 against the acceleration and parameter "
+        "costs: the optimum itself stops short of it).",
         "",
         "## (d) 2 roll-outs per update (eNAC needs at least 11, thesis 6.4.1)",
+        "",
+        "PI2: 2 new roll-outs plus the best one of the previous update (the "
+        "thesis's remedy, 6.4.1) and the linear annealing; PI2 (literal): 2 new "
+        "roll-outs, constant noise.",
         "",
         *report.speed_table(res2, opt),
         "",
@@ -176,18 +191,18 @@ def fig6_1(
 
 
 def fig6_2(
-    out, runs=10, updates=1000, seed=0, algos=("pi2",) + GRADIENT + ("power",), lab=True
+    out, runs=10, updates=1000, seed=0, algos=PI2S + GRADIENT + ("power",)
 ) -> dict:
     """Fig. 6.2: viapoint_1dof, all algorithms including PoWER."""
     out = pathlib.Path(out) / "fig6_2"
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    task, res = run_all("viapoint_1dof", algos, runs, updates, seed, lab=lab)
+    task, res = run_all("viapoint_1dof", algos, runs, updates, seed)
     opt, theta_opt = optimum.exact_optimum(task)
     y_opt = task.describe(jnp.asarray(theta_opt))["y"][30, 0]
     figures.trajectories(out / "fig6_2a.png", _describe(task, res), "viapoint_1dof")
     figures.learning_curves(out / "fig6_2b.png", res, "viapoint_1dof", opt)
-    _save_curves(out / "curves.npz", res)
+    _save_curves(out / "curves.npz", res, task)
     wall = time.perf_counter() - t0
     y300 = {
         a: float(
@@ -210,7 +225,7 @@ def fig6_2(
         "",
         *report.speed_table(res, opt),
         "",
-        LAB_NOTE,
+        PI2_NOTE,
         "",
         "Mean y(300 ms) after learning: "
         + ", ".join(f"{figures.LABELS[a]} {v:.3f}" for a, v in y300.items()),
@@ -229,8 +244,7 @@ def fig6_3(
     updates=1000,
     seed=0,
     dofs=report.THESIS_DOFS,
-    algos=("pi2",) + GRADIENT + ("power",),
-    lab=True,
+    algos=PI2S + GRADIENT + ("power",),
 ) -> dict:
     """Fig. 6.3 and the 6.4.3 table: viapoint_ndof with ``dofs`` DOF."""
     out = pathlib.Path(out) / "fig6_3"
@@ -239,10 +253,10 @@ def fig6_3(
     by_dof, optima, sections = {}, {}, []
     for d in dofs:
         task, res = run_all(
-            "viapoint_ndof", algos, runs, updates, seed, [f"task.dof={d}"], lab
+            "viapoint_ndof", algos, runs, updates, seed, [f"task.dof={d}"]
         )
         by_dof[d], optima[d] = res, _optimum(task, res)
-        _save_curves(out / f"curves_{d}dof.npz", res)
+        _save_curves(out / f"curves_{d}dof.npz", res, task)
         figures.ndof(
             out / f"fig6_3_{d}dof.png", res, _describe(task, res), d, optima[d]
         )
@@ -277,7 +291,7 @@ def fig6_3(
         "",
         opt_line + ".",
         "",
-        LAB_NOTE,
+        PI2_NOTE,
         "",
         *sections,
     ]
@@ -292,6 +306,138 @@ def _all(args) -> None:
     summary(out, args)
 
 
+def _ratio_to_pi2(sp, key, others=BASELINES) -> tuple[float, str]:
+    """``(best other / PI2, best other's name)`` of roll-out count ``key``."""
+    cand = {a: sp[a][key] for a in others if a in sp}
+    best = min(cand, key=cand.get)
+    return metrics.ratio(cand[best], sp["pi2"][key]), best
+
+
+def _holds(ok: bool) -> str:
+    return "**holds**" if ok else "**does not hold**"
+
+
+def _speed_verdict(claim, sp, need: float, key="n2x") -> str:
+    r, who = _ratio_to_pi2(sp, key)
+    return (
+        f"- {claim}: {_holds(r >= need)}. Roll-outs to settle within "
+        f"{key[1]}x of the best final cost: PI2 {report._n(sp['pi2'][key])}, "
+        f"best of REINFORCE / GPOMDP / eNAC {figures.LABELS[who]} "
+        f"{report._n(sp[who][key])} ({report._r(r)}x; claim: >= {need:g}x)."
+    )
+
+
+def _lowest_verdict(claim, sp, task) -> str:
+    fin = {a: sp[a]["final"] for a in ("pi2", *BASELINES) if a in sp}
+    low = min(fin, key=fin.get)
+    others = ", ".join(f"{figures.LABELS[a]} {report.fmt(v)}" for a, v in fin.items())
+    return f"- {claim} ({task}): {_holds(low == 'pi2')}. Final costs: {others}."
+
+
+def _via_verdict(claim, named_tasks) -> str:
+    worst = {}
+    for t, r in named_tasks.items():
+        for a, c in r.items():
+            for key in ("via_error", "via_error_m"):
+                if key in c.task_metrics:
+                    worst[(t, a)] = float(np.max(c.task_metrics[key]))
+    if not worst:
+        return f"- {claim}: not measured (no via-point errors saved)."
+    (t, a), e = max(worst.items(), key=lambda kv: kv[1])
+    ok = e <= 0.05
+    return (
+        f"- {claim}: {_holds(ok)}. Largest via-point miss over every run of "
+        f"every algorithm: {e:.3g} ({figures.LABELS[a]}, {t}; criterion <= 0.05)."
+    )
+
+
+def verdicts(named: dict, two: dict | None, by_dof: dict) -> list[str]:
+    """One line per thesis claim of section 6.4, measured on the curves."""
+    sp = {t: report.speed(r) for t, r in named.items()}
+    lines = []
+    if "reach_1dof" in sp:
+        lines.append(
+            _speed_verdict(
+                "6.4.1, Fig. 6.1c: PI2 outperforms the gradient algorithms by an order "
+                "of magnitude (reach_1dof)",
+                sp["reach_1dof"],
+                10.0,
+            )
+        )
+        fin = [v["final"] for a, v in sp["reach_1dof"].items() if a != "pi2_literal"]
+        spread = max(fin) / min(fin)
+        lines.append(
+            "- 6.4.1, Fig. 6.1a,b: all algorithms reach essentially the same result: "
+            f"{_holds(spread <= 1.5)}. Largest / smallest final cost {spread:.2f} "
+            "(criterion <= 1.5)."
+        )
+    if two:
+        s2 = report.speed(two)
+        others = [a for a in ("reinforce", "gpomdp", "fd") if a in s2]
+        cand = {a: s2[a]["n2x"] for a in others}
+        who = min(cand, key=cand.get)
+        r = metrics.ratio(cand[who], s2["pi2"]["n2x"])
+        lines.append(
+            "- 6.4.1, Fig. 6.1d: with 2 roll-outs per update PI2 continues to "
+            f"converge much faster: {_holds(r >= 3)}. Within 2x of the best final "
+            f"({report.fmt(s2['pi2']['best'])}): PI2 {report._n(s2['pi2']['n2x'])}, "
+            f"{figures.LABELS[who]} {report._n(cand[who])} ({report._r(r)}x; "
+            "criterion >= 3x). PI2 (literal, constant noise) "
+            f"{report._n(s2['pi2_literal']['n2x']) if 'pi2_literal' in s2 else '—'}."
+        )
+    if "viapoint_1dof" in sp:
+        s1 = sp["viapoint_1dof"]
+        lines.append(
+            _speed_verdict(
+                "6.4.2, Fig. 6.2: PI2 outperforms the gradient algorithms by roughly "
+                "an order of magnitude (viapoint_1dof)",
+                s1,
+                10.0,
+            )
+        )
+        if "power" in s1:
+            r = metrics.ratio(s1["power"]["n2x"], s1["pi2"]["n2x"])
+            fr = s1["power"]["final"] / s1["pi2"]["final"]
+            ok = 0.5 <= r <= 2 and 0.67 <= fr <= 1.5
+            lines.append(
+                "- 6.4.2: PoWER and PI2 have the same performance: "
+                f"{_holds(ok)}. PoWER / PI2 roll-outs to settle {report._r(r)}x, "
+                f"final cost {fr:.2f}x (criteria 0.5-2x, 0.67-1.5x)."
+            )
+        fin = {a: s1[a]["final"] for a in s1 if a != "pi2_literal"}
+        two_low = sorted(fin, key=fin.get)[:2]
+        lines.append(
+            "- 6.4.2: PI2 and PoWER have the lowest final cost: "
+            f"{_holds(set(two_low) == {'pi2', 'power'})}. Lowest two: "
+            + ", ".join(f"{figures.LABELS[a]} {report.fmt(fin[a])}" for a in two_low)
+            + "."
+        )
+    nd = {t: s for t, s in sp.items() if t.startswith("viapoint_ndof")}
+    for t, s in nd.items():
+        lines.append(
+            _speed_verdict(
+                f"6.4.3, Fig. 6.3: PI2 learns an order of magnitude faster ({t})",
+                s,
+                10.0,
+            )
+        )
+        lines.append(_lowest_verdict("6.4.3: PI2 converges to the lowest cost", s, t))
+    for d, r in by_dof.items():
+        if "pi2" not in r or d not in report.THESIS_DOFS:
+            continue
+        m = float(np.mean(r["pi2"].final))
+        tm = report.THESIS_TABLE["pi2"][report.THESIS_DOFS.index(d)][0]
+        lines.append(
+            f"- 6.4.3 table, PI2 at {d} DOF ({tm}): {_holds(0.5 <= m / tm <= 2)}. "
+            f"pijax {report.fmt(m)}, {m / tm:.2f}x (criterion 0.5-2x)."
+        )
+    vias = {t: r for t, r in named.items() if t != "reach_1dof"}
+    lines.append(
+        _via_verdict("6.4.2 / 6.4.3: all algorithms pass through the via-point G", vias)
+    )
+    return lines
+
+
 def summary(out, args) -> None:
     """results/summary.md and rollouts_to_threshold.png from the curves the
     three figures saved (``curves*.npz``)."""
@@ -300,6 +446,8 @@ def summary(out, args) -> None:
         "reach_1dof": _load_curves(out / "fig6_1" / "curves.npz"),
         "viapoint_1dof": _load_curves(out / "fig6_2" / "curves.npz"),
     }
+    two_path = out / "fig6_1" / "curves_2rollouts.npz"
+    two = _load_curves(two_path) if two_path.exists() else None
     by_dof = {
         d: _load_curves(out / "fig6_3" / f"curves_{d}dof.npz")
         for d in report.THESIS_DOFS
@@ -307,7 +455,7 @@ def summary(out, args) -> None:
     }
     named.update({f"viapoint_ndof {d} DOF": r for d, r in by_dof.items()})
     table = {
-        t: {a: s["n10"] for a, s in report.speed(r).items()} for t, r in named.items()
+        t: {a: s["n2x"] for a, s in report.speed(r).items()} for t, r in named.items()
     }
     budget = {t: float(next(iter(r.values())).rollouts[-1]) for t, r in named.items()}
     figures.speed_bars(out / "rollouts_to_threshold.png", table, budget)
@@ -323,13 +471,11 @@ def summary(out, args) -> None:
             if a not in sp:
                 cells.append("—")
                 continue
-            n10, n1 = sp[a]["n10"], sp[a]["n1"]
-            r10 = metrics.ratio(n10, sp["pi2"]["n10"])
-            r1 = metrics.ratio(n1, sp["pi2"]["n1"])
-            cells.append(
-                f"{report._n(n10)} ({report._r(r10)}x) / "
-                f"{report._n(n1)} ({report._r(r1)}x)"
-            )
+            parts = []
+            for k in ("n10", "n1", "n2x", "n3x"):
+                rr = metrics.ratio(sp[a][k], sp["pi2"][k])
+                parts.append(f"{report._n(sp[a][k])} ({report._r(rr)}x)")
+            cells.append(" / ".join(parts))
         rows.append(f"| {t} | " + " | ".join(cells) + " |")
     ndof_algos = list(next(iter(by_dof.values()))) if by_dof else []
     lines = [
@@ -338,24 +484,33 @@ def summary(out, args) -> None:
         f"`python -m experiments.reproduce all --runs {args.runs} --updates "
         f"{args.updates}` (or each figure, then `summary`). Task constants: "
         "preset `lab2010`, the CLMC lab's (envs/kinematic.py); tuned values: "
-        "[results/tuning](tuning/README.md).",
+        "[results/tuning](tuning/README.md) (every method at every task and DOF "
+        "count, scored on the final cost).",
+        "",
+        "## The thesis's claims, measured",
+        "",
+        *verdicts(named, two, by_dof),
         "",
         "## Multi-DOF table (final cost, mean ± std over runs)",
         "",
         *report.ndof_table(by_dof, ndof_algos),
         "",
-        "## Roll-outs to reach 10 % / 1 % of the initial cost (ratio to PI2)",
+        "## Roll-outs to 10 % / 1 % of the initial cost / to settle within 2x / 3x "
+        "of the best final cost (ratio to PI2)",
         "",
-        "Mean learning curve over runs; ratio > 1: the algorithm needs more",
-        "roll-outs than PI2; never: not reached within the run.",
+        "Mean learning curve over runs. 'within 2x / 3x': roll-outs from which the",
+        "mean curve stays within 2x / 3x of the lowest final cost of any method on",
+        "the task (the thesis's reading of its log-x learning curves); ratio > 1:",
+        "the algorithm needs more roll-outs than PI2; never: not reached / ends",
+        "above. The bars: roll-outs to settle within 2x (hatched: never).",
         "",
         "![speed](rollouts_to_threshold.png)",
         "",
         *rows,
         "",
-        LAB_NOTE,
+        PI2_NOTE,
         "",
-        *FINDINGS,
+        *NOTES,
         "",
         "Figures: [6.1](fig6_1/summary.md), [6.2](fig6_2/summary.md), "
         "[6.3](fig6_3/summary.md).",

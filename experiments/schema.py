@@ -5,7 +5,8 @@ from library objects whose signatures state every default:
 :class:`pijax.trajopt.SolverConfig` and :func:`pijax.trajopt.solver_params`,
 :class:`pijax.pi_control.PIControlConfig`, :func:`pijax.pi_control.pi_control_params`
 and :data:`pijax.pi_control.ITERATIONS`, :class:`pijax.mppi.MPPIConfig` and
-:func:`pijax.mppi.mppi_params`. This module turns them into the base config
+:func:`pijax.mppi.mppi_params`, :class:`pijax.pi2.PI2Config` and
+:func:`pijax.pi2.pi2_params`. This module turns them into the base config
 files ``configs/algo/_<base>.yaml``, which the algorithm files pull in through
 their defaults list and then restate only what they change::
 
@@ -29,7 +30,7 @@ import sys
 ALGO_DIR = pathlib.Path(__file__).resolve().parents[1] / "configs" / "algo"
 
 # library name -> config key
-RENAMES = {"n_samples": "samples"}
+RENAMES = {"n_samples": "samples", "n_rollouts": "rollouts", "n_reuse": "reuse"}
 
 # The runner's keys of each family, with their defaults (not library settings).
 RUNNER_KEYS = {
@@ -43,6 +44,10 @@ RUNNER_KEYS = {
     "mppi": {
         "horizon": 50,  # planning horizon (control steps)
         "steps": None,  # closed-loop steps (null: the task's horizon)
+    },
+    "pi2": {
+        # U of PI2's linear noise annealing: the run's own length
+        "updates": "${updates}",
     },
 }
 
@@ -61,6 +66,10 @@ def _sources(base: str):
         from pijax import mppi
 
         return [mppi.MPPIConfig, mppi.mppi_params], set()
+    if base == "pi2":
+        from pijax import pi2
+
+        return [pi2.PI2Config, pi2.pi2_params], set()
     raise ValueError(f"unknown base node {base!r}; valid: {', '.join(RUNNER_KEYS)}")
 
 

@@ -15,8 +15,9 @@ pattern_t`` with one draw ``z: [K, D, B]`` per rollout and a constant
 work with it never form the ``[K, N, D, B]`` tensor (PI2's fast path);
 :func:`make_sampler` gives the same noise, expanded, for everyone else.
 
-The annealing schedule ``sigma_n = sigma gamma^n`` shared by every learner
-is :func:`annealed_sigma`.
+The geometric annealing ``sigma_n = sigma gamma^n`` shared by every learner
+is :func:`annealed_sigma`; PI2's choice of schedules (the lab's linear one,
+the geometric one, none) is :func:`anneal_factor`.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 
 NOISE_MODES = ("active_basis", "constant", "per_step")
 HELD_MODES = ("active_basis", "constant")  # noise held per basis function
+ANNEAL_SCHEDULES = ("linear", "geometric", "none")
 
 
 def annealed_sigma(noise, decay, n_update, dtype=None) -> jax.Array:
@@ -44,6 +46,38 @@ def annealed_sigma(noise, decay, n_update, dtype=None) -> jax.Array:
     decay = jnp.asarray(decay)
     n = jnp.asarray(n_update).astype(decay.dtype if dtype is None else dtype)
     return noise * decay**n
+
+
+def anneal_factor(schedule: str, n_update, updates, decay, floor) -> jax.Array:
+    """Multiplier of the exploration std at update ``n`` (0-based), jit-friendly.
+
+    * ``"linear"``: ``max(floor, (U - n - 1) / U)``, the CLMC lab's
+      ``runPI2Learning.m`` (``noise_mult = max(0.1, (U - i) / U)`` at its
+      1-based update ``i = n + 1``, on the std); ``U`` is the run length.
+    * ``"geometric"``: ``gamma^n`` (thesis 6.7.1, ``gamma = decay``).
+    * ``"none"``: 1 (eq. 6.11's constant noise, the thesis's literal PI2).
+
+    Args:
+        schedule: one of :data:`ANNEAL_SCHEDULES` (static).
+        n_update: updates done so far (integer array, traced).
+        updates: ``U``; decay: ``gamma``; floor: the linear schedule's lower
+            bound (arrays: a sweep may ``vmap`` over them).
+
+    Returns:
+        A scalar of ``decay``'s dtype.
+    """
+    decay = jnp.asarray(decay)
+    n = jnp.asarray(n_update).astype(decay.dtype)
+    if schedule == "linear":
+        u = jnp.asarray(updates, decay.dtype)
+        return jnp.maximum(jnp.asarray(floor, decay.dtype), (u - n - 1.0) / u)
+    if schedule == "geometric":
+        return decay**n
+    if schedule == "none":
+        return jnp.ones((), decay.dtype)
+    raise ValueError(
+        f"unknown anneal schedule {schedule!r}; valid: {', '.join(ANNEAL_SCHEDULES)}"
+    )
 
 
 def most_active_mask(activation) -> np.ndarray:

@@ -16,6 +16,21 @@ For each block ``d`` (DOF) with basis vectors ``g_t`` and control-cost weight
 * ``dtheta_i = sum_k P M eps`` (eq. 6.24), time-averaged with weights
   ``(N - i) psi_j,i`` (eq. 6.25), ``theta <- theta + dtheta`` (eq. 6.26).
 
+The defaults are PI2 as the CLMC lab runs it (``runPI2Learning.m``, the code
+of the thesis's section 6.4 experiments), which the thesis names as the cure
+for the fluctuation after convergence (6.4.1, after Fig. 6.1d: "annealing the
+exploration noise, or just adding the optimal trajectory from the previous
+parameter update as one of the roll-outs"): 15 roll-outs per update (6.4.1),
+of which the 5 best of the previous update are reused (``n_reuse``, 6.4.4 /
+6.7.1), and the exploration std annealed linearly, ``sigma max(0.1, (U - n -
+1) / U)`` over the run's ``U`` updates (:func:`pijax.exploration.anneal_factor`).
+The literal PI2 of Table 6.1 (constant noise, eq. 6.11, no reuse) is
+``PI2Config(n_rollouts=15, n_reuse=0, anneal="none")``. Measured on the
+10-DOF via-point (lab2010, 10 runs x 1000 updates, issue 29): the literal PI2's
+mean cost falls to a minimum at update 30 and then rises 61 % (motion that
+keeps passing G is unselected by eq. 6.27 and random-walks at a level set by
+``sigma``); the lab's PI2 falls to the end.
+
 Non-finite rollouts get zero probability and are counted; if every rollout of
 a batch is invalid the update is zero.
 
@@ -40,9 +55,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from pijax.exploration import (
+    ANNEAL_SCHEDULES,
     HELD_MODES,
     NOISE_MODES,
-    annealed_sigma,
+    anneal_factor,
     make_held_sampler,
     make_sampler,
     noise_pattern,
@@ -61,18 +77,25 @@ from pijax.weighting import range_weights
 class PI2Config:
     """Static PI2 settings.
 
+    The defaults are the lab's PI2 (module doc): ``K + E = 10 + 5`` roll-outs
+    per update and linear annealing.
+
     Attributes:
         n_rollouts: new rollouts ``K`` per update (>= 2).
         n_reuse: elite rollouts ``E`` of the previous update re-evaluated in
             this one (0 disables reuse).
+        anneal: exploration-noise schedule, ``"linear"`` (the lab's),
+            ``"geometric"`` (``sigma decay^n``, 6.7.1) or ``"none"`` (eq. 6.11);
+            see :func:`pijax.exploration.anneal_factor`.
         noise_mode: see :mod:`pijax.exploration`.
         structured: take the structured-noise fast path where it applies
             (held noise mode and a task with a constant basis); ``False``
             forces the reference path. Both give the same update.
     """
 
-    n_rollouts: int = 15
-    n_reuse: int = 0
+    n_rollouts: int = 10
+    n_reuse: int = 5
+    anneal: str = "linear"
     noise_mode: str = "active_basis"
     structured: bool = True
 
@@ -83,6 +106,10 @@ class PI2Config:
             )
         if self.n_reuse < 0:
             raise ValueError(f"n_reuse must be >= 0, got {self.n_reuse}")
+        if self.anneal not in ANNEAL_SCHEDULES:
+            raise ValueError(
+                f"unknown anneal {self.anneal!r}; valid: {', '.join(ANNEAL_SCHEDULES)}"
+            )
         if self.noise_mode not in NOISE_MODES:
             raise ValueError(
                 f"unknown noise_mode {self.noise_mode!r}; "
@@ -96,15 +123,20 @@ class PI2Params(NamedTuple):
     Attributes:
         noise: exploration std ``sigma``: scalar, ``[D]`` (per block) or ``[D, B]``.
         h: sensitivity of eq. 6.27 (thesis: 10).
-        decay: noise annealing ``gamma``: ``sigma_n = sigma gamma^n``.
+        decay: ``gamma`` of the geometric schedule, ``sigma_n = sigma gamma^n``.
+        floor: lower bound of the linear schedule's multiplier (lab: 0.1).
+        updates: ``U``, the run length the linear schedule anneals over (the
+            runner passes its ``updates``; thesis 6.4: 1000).
     """
 
     noise: jax.Array
     h: jax.Array = jnp.asarray(10.0)
     decay: jax.Array = jnp.asarray(1.0)
+    floor: jax.Array = jnp.asarray(0.1)
+    updates: jax.Array = jnp.asarray(1000.0)
 
 
-def pi2_params(noise, h=10.0, decay=1.0) -> PI2Params:
+def pi2_params(noise, h=10.0, decay=1.0, floor=0.1, updates=1000) -> PI2Params:
     """Build :class:`PI2Params`, refusing impossible values before any work."""
     for name, v in (("noise", noise), ("h", h), ("decay", decay)):
         arr = np.asarray(v, dtype=float)  # NumPy: validation compiles nothing
@@ -112,8 +144,12 @@ def pi2_params(noise, h=10.0, decay=1.0) -> PI2Params:
             raise ValueError(f"PI2 {name} must be finite and >= 0, got {v}")
     if not 0 < float(decay) <= 1:
         raise ValueError(f"PI2 decay must be in (0, 1], got {decay}")
+    if not 0 <= float(floor) <= 1:
+        raise ValueError(f"PI2 floor must be in [0, 1], got {floor}")
+    if isinstance(updates, bool) or not float(updates).is_integer() or updates < 1:
+        raise ValueError(f"PI2 updates must be an integer >= 1, got {updates}")
     return PI2Params(
-        jnp.asarray(noise, float), jnp.asarray(h, float), jnp.asarray(decay, float)
+        *(jnp.asarray(v, float) for v in (noise, h, decay, floor, updates))
     )
 
 
@@ -241,9 +277,14 @@ def make_pi2(config: PI2Config, task: EpisodicTask) -> Learner:
     fast = config.structured and config.noise_mode in HELD_MODES and basis is not None
 
     def sigma(state, params):
-        return annealed_sigma(
-            params.noise, params.decay, state.n_update, activation.dtype
+        factor = anneal_factor(
+            config.anneal,
+            state.n_update,
+            params.updates,
+            params.decay.astype(activation.dtype),
+            params.floor,
         )
+        return params.noise * factor
 
     if fast:
         draw = make_held_sampler(config.noise_mode, activation)

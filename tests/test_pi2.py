@@ -236,15 +236,71 @@ def test_elite_reuse_keeps_the_best_rollouts(structured):
         assert float(info.eval_cost[-1]) < float(info.eval_cost[0])
 
 
-def test_noise_annealing_follows_gamma_power_n():
+def _sigmas(config, params, n_updates):
     task = kinematic.reach_1dof()
-    L = pi2.make_pi2(pi2.PI2Config(), task)
-    params = pi2.pi2_params(0.5, decay=0.9)
+    L = pi2.make_pi2(config, task)
     state = L.init(
         jax.random.PRNGKey(0), task.initial_theta(jax.random.PRNGKey(0)), params
     )
-    _, info = jax.jit(learner_lib.make_run(L, task, 4))(state, params)
-    np.testing.assert_allclose(info.extra.sigma, 0.5 * 0.9 ** np.arange(4))
+    _, info = jax.jit(learner_lib.make_run(L, task, n_updates))(state, params)
+    return np.asarray(info.extra.sigma)
+
+
+def test_noise_annealing_follows_gamma_power_n():
+    config = pi2.PI2Config(anneal="geometric")
+    sig = _sigmas(config, pi2.pi2_params(0.5, decay=0.9), 4)
+    np.testing.assert_allclose(sig, 0.5 * 0.9 ** np.arange(4), rtol=1e-6)
+
+
+def test_default_noise_annealing_is_the_labs_linear_schedule():
+    """runPI2Learning.m: std x max(0.1, (U - i) / U) at its update i = n + 1;
+    here U = 8 and a floor of 0.3 (reached at n = 5), vmapped over two U."""
+    assert pi2.PI2Config().anneal == "linear"
+    assert (pi2.PI2Config().n_rollouts, pi2.PI2Config().n_reuse) == (10, 5)
+    sig = _sigmas(pi2.PI2Config(), pi2.pi2_params(0.5, floor=0.3, updates=8), 8)
+    n = np.arange(8)
+    want = 0.5 * np.maximum(0.3, (8 - n - 1) / 8)
+    np.testing.assert_allclose(sig, want, rtol=1e-6)
+    assert want[5] == 0.5 * 0.3 and want[4] > want[5]  # the floor is reached
+    none = _sigmas(pi2.PI2Config(anneal="none"), pi2.pi2_params(0.5, decay=0.5), 3)
+    np.testing.assert_allclose(none, 0.5)
+    # U is a params leaf: a grid over run lengths vmaps, one compilation
+    task = kinematic.reach_1dof()
+    L = pi2.make_pi2(pi2.PI2Config(), task)
+    grid = jax.tree.map(
+        lambda *x: jnp.stack(x), pi2.pi2_params(0.5, updates=4), pi2.pi2_params(0.5)
+    )
+    theta0 = task.initial_theta(jax.random.PRNGKey(0))
+    init = jax.vmap(lambda p: L.init(jax.random.PRNGKey(0), theta0, p))
+    run = jax.vmap(learner_lib.make_run(L, task, 2))
+    _, info = jax.jit(run)(init(grid), grid)
+    np.testing.assert_allclose(
+        info.extra.sigma,
+        [[0.5 * 3 / 4, 0.5 * 2 / 4], [0.5 * 0.999, 0.5 * 0.998]],
+        rtol=1e-6,
+    )
+
+
+def test_the_config_files_restate_no_pi2_default():
+    """configs/algo/_pi2.yaml is the library's defaults (experiments.schema);
+    pi2.yaml adds only what the library has no default for, pi2_literal.yaml
+    only the literal reading's three deviations."""
+    from omegaconf import OmegaConf
+
+    from experiments import schema
+    from experiments.run import CONFIGS
+
+    node = schema.node("pi2")
+    assert node["rollouts"] == 10 and node["reuse"] == 5 and node["anneal"] == "linear"
+    for name, own in (
+        ("pi2", {"noise"}),
+        ("pi2_literal", {"noise", "rollouts", "reuse", "anneal"}),
+    ):
+        cfg = OmegaConf.to_container(OmegaConf.load(CONFIGS / "algo" / f"{name}.yaml"))
+        assert cfg.pop("defaults") == ["_pi2", "_self_"] and cfg.pop("name") == name
+        assert set(cfg) == own, name
+        for key in own & set(node):
+            assert cfg[key] != node[key], (name, key)
 
 
 def test_no_recompilation_across_updates_and_new_params():
@@ -282,6 +338,7 @@ def test_same_seed_same_numbers_and_other_seed_differs():
         ({"n_rollouts": 1}, "at least 2"),
         ({"noise_mode": "x"}, "active_basis"),
         ({"n_reuse": -1}, ">= 0"),
+        ({"anneal": "cosine"}, "linear, geometric, none"),
     ],
 )
 def test_impossible_settings_are_refused(kwargs, match):
@@ -292,6 +349,10 @@ def test_impossible_settings_are_refused(kwargs, match):
 def test_negative_noise_is_refused():
     with pytest.raises(ValueError, match="noise"):
         pi2.pi2_params(-0.1)
+    with pytest.raises(ValueError, match="floor"):
+        pi2.pi2_params(0.1, floor=1.5)
+    with pytest.raises(ValueError, match="updates"):
+        pi2.pi2_params(0.1, updates=0)
 
 
 # --- the structured-noise fast path (held noise, forcing-driven rollouts) -----

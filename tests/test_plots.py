@@ -63,8 +63,10 @@ def test_learning_curve_bands_stay_positive_on_log_axes(tmp_path):
     lo, hi = plots.band(curves["PI2"], log=True)
     np.testing.assert_allclose(hi / mean, mean / lo)
     np.testing.assert_allclose(hi, 3.0 * mean)
-    lo, _ = plots.band(curves["PI2"], log=False)
-    np.testing.assert_allclose(lo, -mean)
+    lo, _ = plots.band(curves["PI2"], log=False)  # mean - std < 0: cut at 0
+    np.testing.assert_allclose(lo, 0.0)
+    lo, _ = plots.band(curves["PoWER"], log=False)
+    np.testing.assert_allclose(lo, 0.9 * mean)
     assert (tmp_path / "lc.png").stat().st_size > 1000
 
 
@@ -169,3 +171,34 @@ def test_compare_beyond_runs_a_pair_with_the_runners_settings():
     assert out["mean"].shape == (5,) and np.isclose(out["mean"][0], out["initial"])
     # the tuned file of the rhythmic task is what pijax-run uses (noise 0.05)
     assert load("rhythmic_viapoint", "pi2")[1]["noise"] == 0.05
+
+
+def test_a_diverging_curve_is_cut_at_the_axis_and_never_rescales_it(tmp_path):
+    """Fig. 6.1d once had REINFORCE at 4e31 squashing every curve: the axis
+    ends at 1.05x the initial cost, the diverging curve stops there with a
+    marker, and each algorithm keeps its own colour in every figure."""
+    mean = np.geomspace(1e5, 1e4, 20)
+    bad = mean.copy()
+    bad[12:] = np.geomspace(2e5, 4e31, 8)
+    curves = {
+        "PI2": {**_curve(mean, 0.5 * mean), "algo": "pi2"},
+        "REINFORCE": {**_curve(bad, 3.0 * bad), "algo": "reinforce"},
+    }
+    fig = plots.plot_learning_curve(tmp_path / "d.png", curves, "t")
+    ax_lin, ax_log = fig.axes
+    for ax in (ax_lin, ax_log):
+        assert ax.get_ylim()[1] == 1.05e5
+        lines = {ln.get_label(): ln for ln in ax.get_lines()}
+        y = lines["REINFORCE"].get_ydata()
+        assert np.all(np.isnan(y[12:])) and np.allclose(y[:12], bad[:12])
+        markers = [ln for ln in ax.get_lines() if ln.get_marker() == "^"]
+        assert len(markers) == 1 and markers[0].get_ydata()[0] == 1.05e5
+        assert lines["PI2"].get_color() == plots.ALGO_STYLES["pi2"]["color"]
+        for band in ax.collections:
+            yb = np.concatenate([p.vertices[:, 1] for p in band.get_paths()])
+            assert yb.min() >= (0 if ax is ax_lin else 0.0) and yb.max() <= 1.05e5
+    assert ax_lin.get_yscale() == "linear" and ax_lin.get_ylim()[0] == 0
+    assert ax_log.get_yscale() == "log"
+    # one (colour, dash) per algorithm across the whole table
+    styles = [(s["color"], str(s["ls"])) for s in plots.ALGO_STYLES.values()]
+    assert len(set(styles)) == len(styles)

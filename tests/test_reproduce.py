@@ -10,22 +10,26 @@ from experiments.repro import configs, metrics, tuning
 
 
 @pytest.mark.slow
-def test_fig6_1_writes_figures_tables_and_the_lab_column(tmp_path):
-    res = reproduce.fig6_1(tmp_path, runs=2, updates=3, algos=("pi2",))
+def test_fig6_1_writes_figures_tables_and_both_pi2_rows(tmp_path):
+    res = reproduce.fig6_1(tmp_path, runs=2, updates=3, algos=("pi2", "pi2_literal"))
     out = tmp_path / "fig6_1"
     for name in ("fig6_1ab.png", "fig6_1c.png", "fig6_1d.png", "summary.md"):
         assert (out / name).stat().st_size > 0
     text = (out / "summary.md").read_text()
-    assert "roll-outs to 10 %" in text and "PI2 (lab: reuse + annealing)" in text
-    assert set(res["results"]) == {"pi2", "pi2_lab"}
+    assert "to 10 %" in text and "within 2x best" in text
+    assert "PI2 (literal: constant noise, no reuse)" in text
+    assert set(res["results"]) == {"pi2", "pi2_literal"}
     assert res["results"]["pi2"].curve.shape == (2, 4)
-    assert res["results"]["pi2_lab"].rollouts[-1] == 3 * 10  # 10 new per update
+    assert res["results"]["pi2"].rollouts[-1] == 3 * 10  # 10 new (+ 5 reused)
+    assert res["results"]["pi2_literal"].rollouts[-1] == 3 * 15
+    two = reproduce._load_curves(out / "curves_2rollouts.npz")
+    assert two["pi2"].rollouts[-1] == 3 * 2
 
 
 @pytest.mark.slow
 def test_fig6_3_table_lists_thesis_numbers_beside_ours(tmp_path):
     res = reproduce.fig6_3(
-        tmp_path, runs=2, updates=2, dofs=(2,), algos=("pi2", "gpomdp"), lab=False
+        tmp_path, runs=2, updates=2, dofs=(2,), algos=("pi2", "gpomdp")
     )
     text = (tmp_path / "fig6_3" / "summary.md").read_text()
     assert "98000 ± 5000" in text and "128000 ± 2000" in text
@@ -54,9 +58,49 @@ def test_one_grid_source_for_hydra_and_the_tuner():
     assert len(pts) == n_noise * n_lr and set(pts[0]) == {"noise", "lr"}
 
 
-def test_tuning_ranks_a_stable_grid_point_first():
-    rows = tuning.tune("reach_1dof", "pi2", runs=1, updates=3)
-    assert len(rows) == len(configs.grid("pi2"))
-    assert rows[0]["stable"] and np.isfinite(rows[0]["auc"])
-    aucs = [r["auc"] for r in rows if r["stable"]]
-    assert aucs == sorted(aucs)
+def test_rollouts_to_settle_is_the_last_entry_below_the_level():
+    curve = np.array([[10.0, 1.0, 3.0, 1.5, 1.2], [10.0, 1.0, 3.0, 1.5, 0.8]])
+    x = np.arange(5) * 10
+    # mean: 10, 1, 3, 1.5, 1.0: first below 2 at 10 roll-outs, stays from 30
+    assert metrics.rollouts_to(curve, x, 2.0) == 10
+    assert metrics.rollouts_to_settle(curve, x, 2.0) == 30
+    assert metrics.rollouts_to_settle(curve, x, 0.5) == float("inf")
+    assert metrics.rollouts_to_settle(curve, x, 100.0) == 0
+    # final cost: mean over runs of the last 10 % of 4 updates (rounded: 1)
+    assert metrics.final_cost(curve, 0.1) == 1.0
+    assert metrics.final_cost(curve, 0.5) == np.mean(curve[:, -2:])
+
+
+def test_tuning_rule_breaks_ties_by_settling_and_widens_edges():
+    x = np.arange(4) * 10.0
+    mean = {
+        1.0: [900, 900, 900, 100.0],
+        2.0: [900, 100, 100, 103.0],
+        3.0: [900, 100, 100, 90.0],
+        4.0: [900, 300, 250, 200.0],
+    }
+    score = {1.0: 100.0, 2.0: 103.0, 3.0: 90.0, 4.0: 200.0}
+    rows = [
+        {"noise": n, "score": score[n], "stable": n != 3.0, "_mean": np.array(m)}
+        for n, m in mean.items()
+    ]
+    for r in rows:  # an unstable point has no score
+        r["score"] = r["score"] if r["stable"] else np.inf
+    ranked = tuning.rank(rows, x)
+    # 2.0 is within 5 % of 1.0's score and settles first (10 vs 30 roll-outs)
+    assert [r["noise"] for r in ranked] == [2.0, 1.0, 4.0, 3.0]
+    pts = [{"noise": n, "lr": lr} for n in (0.1, 1.0) for lr in (1e-3, 1e-2, 1e-1)]
+    new = tuning._widened(pts, {"noise": 1.0, "lr": 1e-2})
+    assert {(p["noise"], p["lr"]) for p in new} == {
+        (10.0, 1e-3),
+        (10.0, 1e-2),
+        (10.0, 1e-1),
+    }
+
+
+def test_tuning_runs_a_grid_and_ranks_a_stable_point_first():
+    rows, points = tuning.tune("reach_1dof", "pi2", runs=1, updates=3)
+    assert len(rows) == len(points) >= len(configs.grid("pi2"))
+    assert rows[0]["stable"] and np.isfinite(rows[0]["score"])
+    best = min(r["score"] for r in rows if r["stable"])
+    assert rows[0]["score"] <= tuning.TIE * best

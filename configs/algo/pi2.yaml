@@ -1,10 +1,13 @@
-# PI2, thesis Table 6.1. `noise` is the exploration std; it defaults to the
-# value tuned for the task (configs/tuned/pi2_<task>.yaml), as the thesis
-# tuned noise per task.
+# PI2, thesis Table 6.1, as the CLMC lab runs it (runPI2Learning.m): the
+# library's defaults (configs/algo/_pi2.yaml, generated from pijax.pi2:
+# 10 new + 5 reused roll-outs per update, the exploration std annealed
+# linearly, max(0.1, (U - n - 1) / U), over the run's `updates`). The literal
+# constant-noise PI2 of eq. 6.11: algo=pi2_literal. `noise` is the initial
+# exploration std: the library has no default (per task:
+# configs/tuned/pi2_<task>.yaml, as the thesis tuned noise per task).
+defaults:
+  - _pi2
+  - _self_
+
 name: pi2
-rollouts: 15  # K new rollouts per update (thesis: 15)
-reuse: 0  # elite rollouts kept and re-evaluated (6.4.4, 6.7.1)
-noise_mode: active_basis  # noise on the most active basis function (6.4)
-h: 10.0                 # eq. 6.27
-decay: 1.0  # noise annealing sigma * decay^n
 noise: 0.1

@@ -7,3 +7,5 @@ rollouts: 5
 reuse: 5
 noise: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 60.0, 60.0, 30.0, 30.0, 10.0, 10.0, 10.0]
 decay: 0.99
+# 6.7.1: sigma decay^n (issue 29: kept, not the lab's linear schedule)
+anneal: geometric

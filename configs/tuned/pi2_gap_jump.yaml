@@ -9,3 +9,5 @@
 rollouts: 5
 reuse: 5
 noise: 0.1
+# constant noise as tuned above (issue 29: not re-measured with annealing)
+anneal: none

@@ -18,6 +18,7 @@ CONFIGS = pathlib.Path(__file__).resolve().parents[2] / "configs"
 # which sweep file holds the grid of an algorithm
 SWEEPS = {
     "pi2": "tune_viapoint_pi2",
+    "pi2_literal": "tune_viapoint_pi2",
     "power": "tune_viapoint_power",
     "reinforce": "tune_viapoint",
     "gpomdp": "tune_viapoint",

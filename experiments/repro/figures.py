@@ -1,10 +1,13 @@
 """Figures of thesis section 6.4 on the thesis's axes (linear cost, log
-roll-outs), with the exact optimum of the noiseless cost as a reference line.
+roll-outs) beside a log-cost panel, with the exact optimum of the noiseless
+cost as a reference line.
 
-Every algorithm has its own colour and line style (``STYLES``), so curves and
-trajectories that lie on top of each other (Fig. 6.1a,b: "the different
-algorithms are essentially indistinguishable") still show one legend entry
-per visible line.
+Every algorithm has one colour and line style in every figure
+(:data:`experiments.plots.ALGO_STYLES`), so curves and trajectories that lie
+on top of each other (Fig. 6.1a,b: "the different algorithms are essentially
+indistinguishable") still show one legend entry per visible line. A curve
+that diverges is cut at the top of the axis (1.05x the initial cost) and
+marked there; it never rescales the plot.
 """
 
 from __future__ import annotations
@@ -15,20 +18,10 @@ import numpy as np
 from experiments import plots
 
 LABELS = {
-    "pi2": "PI2",
-    "pi2_lab": "PI2 (lab: reuse + annealing)",
-    "reinforce": "REINFORCE",
-    "gpomdp": "GPOMDP (PG)",
-    "enac": "eNAC",
-    "fd": "FD",
-    "power": "PoWER",
+    a: plots.ALGO_LABELS[a]
+    for a in ("pi2", "pi2_literal", "reinforce", "gpomdp", "enac", "fd", "power")
 }
-_DASHES = ("-", "--", "-.", ":", (0, (5, 1, 1, 1)), (0, (1, 1)), (0, (8, 2)))
-_COLOURS = ("C0", "C1", "C2", "C3", "C4", "C5", "C6", "C8", "C9")  # no grey (C7)
-STYLES = {
-    name: {"color": _COLOURS[i % len(_COLOURS)], "ls": _DASHES[i % len(_DASHES)]}
-    for i, name in enumerate(["initial", *LABELS])
-}
+STYLES = {a: plots.ALGO_STYLES[a] for a in ("initial", *LABELS)}
 
 
 def _curves(results) -> dict:
@@ -37,26 +30,25 @@ def _curves(results) -> dict:
             "rollouts": r.rollouts,
             "mean": r.curve.mean(0),
             "std": r.curve.std(0),
+            "algo": a,
         }
         for a, r in results.items()
     }
 
 
-def draw_curves(ax, results: dict, title: str, optimum: float | None) -> None:
-    """Mean +- std cost against roll-outs (linear y, log x) and the optimum."""
-    plots.learning_curves(ax, _curves(results), title)
-    for line, a in zip(ax.get_lines(), results, strict=True):
-        line.set_linestyle(STYLES[a]["ls"])
+def draw_curves(ax, results: dict, title: str, optimum, yscale="linear") -> None:
+    """Mean +- std cost against roll-outs (log x) and the optimum."""
+    plots.learning_curves(ax, _curves(results), title, yscale)
     if optimum is not None:
-        ax.axhline(optimum, color="k", lw=0.8, ls=":", label="exact optimum")
-    ax.set_yscale("linear")
-    ax.set_ylim(bottom=0)
-    ax.legend(fontsize=8)
+        ax.axhline(optimum, color="0.3", lw=0.8, ls=":", label="exact optimum")
+    ax.legend(fontsize=7)
 
 
 def learning_curves(path, results: dict, title: str, optimum=None) -> None:
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    draw_curves(ax, results, title, optimum)
+    """The thesis's linear cost axis (left) and a log-cost panel (right)."""
+    fig, (ax_lin, ax_log) = plt.subplots(1, 2, figsize=(12, 4.2))
+    draw_curves(ax_lin, results, title, optimum)
+    draw_curves(ax_log, results, title + " (log cost)", optimum, "log")
     plots.save_figure(fig, path)
 
 
@@ -82,9 +74,10 @@ def trajectories(path, described: dict, title: str) -> None:
 
 
 def ndof(path, results: dict, described: dict, dof: int, optimum=None) -> None:
-    """Fig. 6.3: learning curves and end-effector paths of one DOF count."""
-    fig, (ax_c, ax_p) = plt.subplots(1, 2, figsize=(12, 4.4))
+    """Fig. 6.3: learning curves (linear, log) and end-effector paths."""
+    fig, (ax_c, ax_l, ax_p) = plt.subplots(1, 3, figsize=(17, 4.4))
     draw_curves(ax_c, results, f"{dof} DOF", optimum)
+    draw_curves(ax_l, results, f"{dof} DOF (log cost)", optimum, "log")
     labelled = {LABELS.get(k, k): v for k, v in described.items()}
     plots.planar_arm_paths(ax_p, labelled, strobe=LABELS["pi2"])
     for line, name in zip(ax_p.get_lines(), described, strict=False):
@@ -96,7 +89,7 @@ def ndof(path, results: dict, described: dict, dof: int, optimum=None) -> None:
 
 
 def speed_bars(path, table: dict[str, dict[str, float]], budget: dict) -> None:
-    """Roll-outs to reach 10 % of the initial cost per task and algorithm;
+    """Roll-outs to settle within 2x of the best final cost per task and algorithm;
     hatched bars never reached it (bar = the roll-out budget). Every
     algorithm appears once in the legend."""
     tasks = list(table)
@@ -120,7 +113,7 @@ def speed_bars(path, table: dict[str, dict[str, float]], budget: dict) -> None:
             labelled.add(a)
     ax.set_xticks(np.arange(len(tasks)) + 0.4 - width / 2, tasks, rotation=12)
     ax.set_yscale("log")
-    ax.set_ylabel("roll-outs to 10 % of the initial cost")
+    ax.set_ylabel("roll-outs to settle within 2x of the best final")
     ax.set_title("hatched: never reached (bar = budget)")
     ax.legend(fontsize=8)
     plots.save_figure(fig, path)

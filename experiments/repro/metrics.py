@@ -20,6 +20,27 @@ def rollouts_to_fraction(curve, rollouts, fraction: float) -> float:
     return rollouts_to(curve, rollouts, fraction * float(np.mean(curve[:, 0])))
 
 
+def rollouts_to_settle(curve, rollouts, level: float) -> float:
+    """Roll-outs from which the mean of ``curve [R, U + 1]`` over runs stays
+    ``<= level`` to the end of the run (``inf``: it ends above it). The
+    thesis's speed reading (Figs 6.1c, 6.2, 6.3: curves shifted on a log
+    roll-out axis) with ``level`` a multiple of the best final cost."""
+    above = np.flatnonzero(~(np.mean(curve, axis=0) <= level))
+    if above.size == 0:
+        return float(rollouts[0])
+    if above[-1] == len(rollouts) - 1:
+        return float("inf")
+    return float(rollouts[above[-1] + 1])
+
+
+def final_cost(curve, fraction: float = 0.1) -> float:
+    """Mean over runs of the mean cost over the last ``fraction`` of the
+    updates of ``curve [R, U + 1]`` (at least the last one)."""
+    c = np.asarray(curve, float)
+    n = max(1, int(round(fraction * (c.shape[1] - 1))))
+    return float(np.mean(c[:, -n:]))
+
+
 def log_auc(curve: np.ndarray) -> float:
     """Mean over runs and updates of ``log(cost / initial cost)`` (lower: faster)."""
     c = np.asarray(curve, float)

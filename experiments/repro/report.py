@@ -37,44 +37,88 @@ def _r(x: float) -> str:
     return f"{x:.2g}" if np.isfinite(x) else "—"
 
 
+SETTLE_FACTORS = (2.0, 3.0)
+
+
+def best_final(results: dict) -> float:
+    """The lowest mean final cost reached by any method in ``results``."""
+    finals = [float(np.mean(r.final)) for r in results.values()]
+    finite = [f for f in finals if np.isfinite(f)]
+    return min(finite) if finite else float("nan")
+
+
 def speed(results: dict) -> dict[str, dict[str, float]]:
-    """``{algo: {"n10", "n1", "final", "final_std"}}`` of each result."""
+    """``{algo: {"n10", "n1", "n2x", "n3x", "final", ...}}`` of each result.
+
+    ``n10`` / ``n1``: roll-outs until the mean curve first reaches 10 % / 1 %
+    of the initial cost; ``n2x`` / ``n3x``: roll-outs from which it stays
+    within 2x / 3x of the lowest final cost of any method in ``results`` (the
+    thesis's reading of Figs 6.1c, 6.2, 6.3, :func:`metrics.rollouts_to_settle`).
+    """
+    best = best_final(results)
     out = {}
     for a, r in results.items():
         out[a] = {
             "n10": metrics.rollouts_to_fraction(r.curve, r.rollouts, 0.1),
             "n1": metrics.rollouts_to_fraction(r.curve, r.rollouts, 0.01),
+            **{
+                f"n{k:g}x": metrics.rollouts_to_settle(r.curve, r.rollouts, k * best)
+                for k in SETTLE_FACTORS
+            },
             "final": float(np.mean(r.final)),
             "final_std": float(np.std(r.final)),
             "initial": float(np.mean(r.curve[:, 0])),
             "nan": r.nan_rollouts,
+            "best": best,
         }
     return out
 
 
 def speed_table(results: dict, optimum: float | None) -> list[str]:
-    """Roll-outs to 10 % / 1 % of the initial cost and final cost, with the
-    ratio to PI2 (> 1: PI2 needs fewer roll-outs)."""
+    """Roll-outs to 10 % / 1 % of the initial cost, to settle within 2x / 3x
+    of the best final cost of any method, and the final cost; ratios to PI2
+    (> 1: PI2 needs fewer roll-outs)."""
     sp = speed(results)
     ref = sp.get("pi2")
+    keys = ("n10", "n1", "n2x", "n3x")
     rows = [
-        "| algorithm | roll-outs to 10 % | ratio to PI2 | roll-outs to 1 % "
-        "| ratio to PI2 | final cost | final / optimum | NaN roll-outs |",
-        "|---|---|---|---|---|---|---|---|",
+        "| algorithm | to 10 % | ratio | to 1 % | ratio | within 2x best | ratio "
+        "| within 3x best | ratio | final cost | final / optimum | NaN roll-outs |",
+        "|---" * 12 + "|",
     ]
     for a, s in sp.items():
-        r10 = metrics.ratio(s["n10"], ref["n10"]) if ref else float("nan")
-        r1 = metrics.ratio(s["n1"], ref["n1"]) if ref else float("nan")
+        cells = []
+        for k in keys:
+            r = metrics.ratio(s[k], ref[k]) if ref else float("nan")
+            cells += [_n(s[k]), _r(r)]
         opt = s["final"] / optimum if optimum else float("nan")
         rows.append(
-            f"| {LABELS[a]} | {_n(s['n10'])} | {_r(r10)} | {_n(s['n1'])} | {_r(r1)} "
-            f"| {fmt(s['final'], s['final_std'])} | {_r(opt)} | {s['nan']} |"
+            f"| {LABELS[a]} | "
+            + " | ".join(cells)
+            + f" | {fmt(s['final'], s['final_std'])} | {_r(opt)} | {s['nan']} |"
         )
+    if sp:
+        rows += [
+            "",
+            f"Best final cost of any method: {fmt(next(iter(sp.values()))['best'])}; "
+            "'within 2x / 3x best': roll-outs from which the mean curve stays "
+            "within 2x / 3x of it to the end; 'never': it ends above.",
+        ]
     return rows
 
 
 def settings_lines(results: dict) -> list[str]:
-    keys = ("rollouts", "reuse", "noise", "decay", "lr", "lam", "score", "cost_to_go")
+    keys = (
+        "rollouts",
+        "reuse",
+        "anneal",
+        "noise",
+        "decay",
+        "lr",
+        "lam",
+        "score",
+        "cost_to_go",
+    )
     return [
         f"- {LABELS[a]}: "
         + ", ".join(f"{k}={r.algo_cfg[k]}" for k in keys if k in r.algo_cfg)

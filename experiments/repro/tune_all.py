@@ -1,52 +1,120 @@
 """``python -m experiments.repro.tune_all TASK [overrides] [--algos a,b]``: tune
-every algorithm (or those listed) on one task (the grids of ``configs/sweep``), write
-``results/tuning/<task>[_dof<d>]_<algo>.json`` and print the values to put
-in ``configs/tuned/<algo>_<task>.yaml``."""
+every algorithm (or those listed) on one task by the rule of
+:mod:`experiments.repro.tuning` (the grids of ``configs/sweep``, widened where
+the chosen value sits on an edge), write
+``results/tuning/<task>[_dof<d>]_<algo>.json`` and print the values to put in
+``configs/tuned/<algo>_<task>.yaml``. ``--readme`` rewrites
+``results/tuning/README.md`` and ``--configs`` the tuned files of the kinematic
+tasks from the JSON files."""
 
 from __future__ import annotations
 
+import json
 import pathlib
 import sys
 
 import pijax  # noqa: F401  (XLA flags first)
 from experiments import io
-from experiments.repro import configs, tuning
+from experiments.repro import report, tuning
 
-ALGOS = ("reinforce", "gpomdp", "enac", "fd", "power", "pi2")
+ALGOS = ("reinforce", "gpomdp", "enac", "fd", "power", "pi2", "pi2_literal")
+NAMES = ("noise", "lr", "lam")
 
 
 def write_readme(out=pathlib.Path("results/tuning")) -> None:
     """``results/tuning/README.md``: the chosen point of every JSON in ``out``."""
-    import json
-
-    from experiments.repro import report
-
     lines = [
-        "# Tuning on learning speed (preset lab2010)",
+        "# Tuning on the final cost (preset lab2010)",
         "",
-        "`python -m experiments.repro.tune_all <task> [task.dof=d] [--algos ...]`:",
-        "every point of the algorithm's grid (`configs/sweep/tune_viapoint*.yaml`,",
-        "the grid Hydra's multirun sweeps too) in one vmapped `run_batched` call",
-        "with common random numbers, 1 run x 200 updates; score: area under the",
-        "log-cost curve (mean of log(cost / initial)). `n10`: roll-outs to 10 % of",
-        "the initial cost. `edge`: the chosen value is the smallest or largest of",
-        "its grid axis.",
+        "`python -m experiments.repro.tune_all <task> [task.dof=d] [--algos ...]`.",
+        "The rule, fixed before looking at any outcome (issue 29; code:",
+        "`experiments/repro/tuning.py`):",
         "",
-        "| task | algorithm | chosen | score (log AUC) | n10 | final | edge |",
-        "|---|---|---|---|---|---|---|",
+        "- every point of the algorithm's grid (`configs/sweep/tune_viapoint*.yaml`,",
+        "  the grid Hydra's multirun sweeps too) runs the task's full run",
+        f"  (1000 updates) in one vmapped `run_batched` call, {tuning.TUNE_RUNS} runs",
+        "  per point (at 50 DOF 1 run per point, `--runs 1`: time on 2 cores; fixed",
+        "  before the 50-DOF runs), common random numbers (every point sees the",
+        "  same initial parameters and exploration keys);",
+        "- score (lower is better): the final cost, the mean over runs of the mean",
+        f"  noiseless cost over the last {tuning.FINAL_FRACTION:.0%} of the updates;",
+        f"- points within {tuning.TIE - 1:.0%} of the best score are tied; among",
+        "  them the one whose mean curve settles first (stays within",
+        f"  {tuning.SETTLE:g}x of the best score) wins;",
+        "- a point with a non-finite roll-out or a final cost above its initial",
+        "  cost is unstable and ranks last;",
+        "- a chosen value on an edge of its grid axis widens that axis by one step",
+        "  (the ratio of its last two values) until it is inside",
+        f"  (at most {tuning.MAX_WIDEN} steps); `edge` lists what is still on one.",
+        "",
+        "Every method is tuned at every task and DOF count it is run at.",
+        "",
+        "| task | algorithm | chosen | score (final) | settle (roll-outs) | points "
+        "| runs | edge |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for path in sorted(out.glob("*.json")):
-        key, algo = path.stem.rsplit("_", 1)
-        rows = json.loads(path.read_text())["rows"]
-        best = rows[0]
-        names = [k for k in ("noise", "lr", "lam") if k in best]
-        chosen = ", ".join(f"{k}={best[k]:g}" for k in names)
-        edge = ", ".join(tuning.on_edge(configs.grid(algo), best)) or "—"
+        data = json.loads(path.read_text())
+        if "points" not in data:
+            continue
+        key, algo = data["key"], data["algo"]
+        best = data["rows"][0]
+        chosen = ", ".join(f"{k}={best[k]:g}" for k in NAMES if k in best)
+        edge = ", ".join(tuning.on_edge(data["points"], best)) or "—"
         lines.append(
-            f"| {key} | {algo} | {chosen} | {float(best['auc']):.3f} | "
-            f"{report._n(float(best['n10']))} | {float(best['final']):.4g} | {edge} |"
+            f"| {key} | {algo} | {chosen} | {float(best['score']):.4g} | "
+            f"{report._n(float(best['settle']))} | {len(data['points'])} | "
+            f"{data.get('runs', tuning.TUNE_RUNS)} | {edge} |"
         )
     report.write(out / "README.md", lines)
+
+
+TUNED = pathlib.Path(__file__).resolve().parents[2] / "configs" / "tuned"
+HEADER = """# @package algo
+# {algo} on {task}: tuned values, applied through the root config's
+# defaults list (optional tuned: ${{algo}}_${{task}}); command-line overrides win.
+# WRITTEN by `python -m experiments.repro.tune_all --configs` from
+# results/tuning/{task}*_{algo}.json (rule: results/tuning/README.md).
+"""
+
+
+def _value(v: float) -> str:
+    return f"{v:.6g}" if "e" not in f"{v:.6g}" else f"{v:.1e}"
+
+
+def write_configs(out=pathlib.Path("results/tuning"), tuned=TUNED) -> list:
+    """``configs/tuned/<algo>_<task>.yaml`` of the kinematic tasks from the
+    JSON files (per DOF count for viapoint_ndof; other DOF counts take the
+    10-DOF values). Returns the paths written."""
+    chosen: dict = {}
+    for path in sorted(out.glob("*.json")):
+        data = json.loads(path.read_text())
+        if "points" not in data:
+            continue
+        best = data["rows"][0]
+        task, _, dof = data["key"].partition("_dof")
+        vals = {k: float(best[k]) for k in NAMES if k in best}
+        chosen.setdefault((data["algo"], task), {})[dof] = vals
+    written = []
+    for (algo, task), by_dof in sorted(chosen.items()):
+        text = HEADER.format(algo=algo, task=task)
+        if "" in by_dof:
+            text += "".join(f"{k}: {_value(v)}\n" for k, v in by_dof[""].items())
+        else:
+            text += "per_dof:  # by task.dof; other DOF counts take the 10-DOF values\n"
+            for d in sorted(by_dof, key=int):
+                vals = ", ".join(f"{k}: {_value(v)}" for k, v in by_dof[d].items())
+                text += f"  dof{d}: {{{vals}}}\n"
+            fallback = by_dof.get("10", next(iter(by_dof.values())))
+            for k, v in fallback.items():
+                text += (
+                    f"{k}: ${{oc.select:algo.per_dof.dof${{task.dof}}.{k},"
+                    f"{_value(v)}}}\n"
+                )
+        path = tuned / f"{algo}_{task}.yaml"
+        path.write_text(text)
+        written.append(path)
+    return written
 
 
 def main(argv=None) -> None:
@@ -54,7 +122,14 @@ def main(argv=None) -> None:
     if argv == ["--readme"]:
         write_readme()
         return
-    algos = ALGOS
+    if argv == ["--configs"]:
+        for path in write_configs():
+            print(path)
+        return
+    algos, runs = ALGOS, tuning.TUNE_RUNS
+    if "--runs" in argv:  # 50 DOF: 1 run per point (time on 2 cores)
+        i = argv.index("--runs")
+        runs, argv = int(argv[i + 1]), argv[:i] + argv[i + 2 :]
     if "--algos" in argv:
         i = argv.index("--algos")
         algos, argv = tuple(argv[i + 1].split(",")), argv[:i] + argv[i + 2 :]
@@ -63,13 +138,14 @@ def main(argv=None) -> None:
     key = task + (f"_dof{dof[0]}" if dof else "")
     out = pathlib.Path("results/tuning")
     for algo in algos:
-        rows = tuning.tune(task, algo, overrides=overrides)
-        io.write_json(out / f"{key}_{algo}.json", {"rows": rows})
-        best = rows[0]
-        vals = ", ".join(
-            f"{k}: {best[k]:g}" for k in ("noise", "lr", "lam") if k in best
+        rows, points = tuning.tune(task, algo, runs=runs, overrides=overrides)
+        io.write_json(
+            out / f"{key}_{algo}.json",
+            {"key": key, "algo": algo, "runs": runs, "rows": rows, "points": points},
         )
-        edge = tuning.on_edge(configs.grid(algo), best)
+        best = rows[0]
+        vals = ", ".join(f"{k}: {best[k]:g}" for k in NAMES if k in best)
+        edge = tuning.on_edge(points, best)
         print(f"TUNED {algo} {key}: {{{vals}}}  edge={edge}", flush=True)
 
 
