@@ -64,6 +64,8 @@ def run_pair(task_name, algo, task_kw, runs, updates, seed):
     """One algorithm on one task; returns a dict of numbers (curves as arrays)."""
     # the settings of ``pijax-run task=<task> algo=<algo>`` (tuned files included)
     overrides = [f"task.{k}={v}" for k, v in task_kw.items()]
+    if updates:  # the run length PI2's linear annealing spans
+        overrides.append(f"updates={int(updates)}")
     task_cfg, algo_cfg = load(task_name, algo, overrides)
     task = envs.make_task(task_name, **task_cfg)
     learner, params = get_algorithm(algo).build(algo_cfg, task)

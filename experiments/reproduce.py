@@ -43,8 +43,44 @@ PI2_NOTE = (
 # fluctuation it shows (6.4.1: "adding the optimal trajectory from the previous
 # parameter update as one of the roll-outs") is PI2's reuse of the best one.
 TWO_ROLLOUTS = {"pi2": ["algo.rollouts=2", "algo.reuse=1"]}
-# Measured explanations of what does not reproduce (issue 29), in summary.md.
-NOTES: list[str] = []
+# Measured explanations (issue 29), in summary.md.
+NOTES: list[str] = [
+    "## Measured explanations",
+    "",
+    "- Fig. 6.1d (2 roll-outs per update), PI2 with the noise tuned for 15",
+    "  roll-outs: reach_1dof, 10 runs x 1000 updates, seed 0, mean cost over the",
+    "  last 100 updates (initial 1.265e5, optimum 5382): constant noise 1.0",
+    "  8.97e4 (the curve random-walks at a level set by the noise: with two",
+    "  roll-outs eq. 6.27 puts almost all weight on the better one, so every",
+    "  update is a full step of its noise), 0.1 1.83e4, 0.03 1.53e4; with the",
+    "  lab's linear annealing, noise 1.0: 1.83e4 without reuse, 1.62e4 with the",
+    "  best roll-out of the previous update reused (the thesis's remedy), 1.17e4",
+    "  at noise 0.1. So the fluctuation the thesis describes is the noise level;",
+    "  the committed Fig. 6.1d runs PI2 with reuse of 1 and annealing.",
+    "- reach_1dof (Fig. 6.1c), the claims that fail: final costs of the 10 runs",
+    "  (seed 0, 1000 updates; exact optimum 5382): PI2 9374-17230 and one run at",
+    "  35439 (mean 1.48e4); REINFORCE, eNAC and FD 8900-9643 with their tuned",
+    "  noise of 1e-4 to 1e-2 (near-exact gradient steps on this quadratic cost);",
+    "  GPOMDP 1.8e4-3.0e4. PI2 settles near 1.2e4, 2.3x the optimum, above the",
+    "  gradient methods, so 'within 2x of the best final' it settles after them.",
+    "  PI^BB and CMA-ES (one weight per roll-out, no per-step projection M_t)",
+    "  reach 5382 exactly on the same task (results/beyond_thesis): PI2's",
+    "  remaining gap comes from its per-time-step update (eqs 6.23-6.25), not",
+    "  from the exploration or the tuning. Tuning on 3 runs chose noise 1.0",
+    "  (final 1.15e4 on those runs); the 10-run mean is higher by the outlier.",
+    "- The learned reaches end near y(0.5 s) = 0.91-0.92, not at g = 1: the exact",
+    "  optimum of eq. 6.28 under the lab2010 constants ends at 0.910 (its",
+    "  1e5 (g - y_N)^2 against the acceleration and parameter costs); learning",
+    "  finds that optimum (fig6_1/summary.md).",
+    "- Explicit Euler (the lab's dcp.m) against pijax's semi-implicit Euler, exact",
+    "  optima: reach 4439 vs 5382, 1-DOF via-point 1.140e5 vs 1.297e5, 10 DOF",
+    "  8493 vs 9016, y(300 ms) 0.2529 vs 0.2533 (envs/kinematic.py); no verdict",
+    "  below turns on it.",
+    "- The parameter cost's dt factor (in neither the lab code nor Table 6.1):",
+    "  without it the 1-DOF via-point optimum passes y(300 ms) = 0.324 instead",
+    "  of 0.253 (G = 0.25; the thesis: every algorithm passes through G), so it",
+    "  stays (envs/kinematic.py).",
+]
 
 
 def run_all(task, algos, n_runs, updates, seed, overrides=()):
@@ -313,6 +349,10 @@ def _ratio_to_pi2(sp, key, others=BASELINES) -> tuple[float, str]:
     return metrics.ratio(cand[best], sp["pi2"][key]), best
 
 
+def _x(r: float) -> str:
+    return f"{r:.2g}x" if np.isfinite(r) else "the baseline never settles"
+
+
 def _holds(ok: bool) -> str:
     return "**holds**" if ok else "**does not hold**"
 
@@ -323,7 +363,7 @@ def _speed_verdict(claim, sp, need: float, key="n2x") -> str:
         f"- {claim}: {_holds(r >= need)}. Roll-outs to settle within "
         f"{key[1]}x of the best final cost: PI2 {report._n(sp['pi2'][key])}, "
         f"best of REINFORCE / GPOMDP / eNAC {figures.LABELS[who]} "
-        f"{report._n(sp[who][key])} ({report._r(r)}x; claim: >= {need:g}x)."
+        f"{report._n(sp[who][key])} ({_x(r)}; claim: >= {need:g}x)."
     )
 
 
@@ -381,7 +421,7 @@ def verdicts(named: dict, two: dict | None, by_dof: dict) -> list[str]:
             "- 6.4.1, Fig. 6.1d: with 2 roll-outs per update PI2 continues to "
             f"converge much faster: {_holds(r >= 3)}. Within 2x of the best final "
             f"({report.fmt(s2['pi2']['best'])}): PI2 {report._n(s2['pi2']['n2x'])}, "
-            f"{figures.LABELS[who]} {report._n(cand[who])} ({report._r(r)}x; "
+            f"{figures.LABELS[who]} {report._n(cand[who])} ({_x(r)}; "
             "criterion >= 3x). PI2 (literal, constant noise) "
             f"{report._n(s2['pi2_literal']['n2x']) if 'pi2_literal' in s2 else '—'}."
         )

@@ -143,7 +143,10 @@ def test_registry_and_pi2_config_pick_the_thesis_settings():
     algo = door_cfg["algo"]
     assert (algo["rollouts"], algo["reuse"], algo["decay"]) == (5, 5, 0.99)
     assert len(algo["noise"]) == 14
-    assert (kin_cfg["algo"]["rollouts"], kin_cfg["algo"]["reuse"]) == (15, 0)
+    assert algo["anneal"] == "geometric"  # 6.7.1: sigma 0.99^n
+    # the kinematic tasks: PI2 as the lab runs it (issue 29)
+    kin = kin_cfg["algo"]
+    assert (kin["rollouts"], kin["reuse"], kin["anneal"]) == (10, 5, "linear")
     import pathlib
 
     from omegaconf import OmegaConf

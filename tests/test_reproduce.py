@@ -104,3 +104,26 @@ def test_tuning_runs_a_grid_and_ranks_a_stable_point_first():
     assert rows[0]["stable"] and np.isfinite(rows[0]["score"])
     best = min(r["score"] for r in rows if r["stable"])
     assert rows[0]["score"] <= tuning.TIE * best
+
+
+def test_the_committed_tuned_values_are_what_the_tuning_chose():
+    """configs/tuned/ of the kinematic tasks holds each results/tuning JSON's
+    chosen point (tune_all --configs), as pijax-run composes it."""
+    import json
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    paths = sorted((root / "results" / "tuning").glob("*.json"))
+    checked = 0
+    for path in paths:
+        data = json.loads(path.read_text())
+        if "points" not in data:
+            continue
+        task, _, dof = data["key"].partition("_dof")
+        over = [f"task.dof={dof}"] if dof else []
+        _, algo_cfg = configs.load(task, data["algo"], over)
+        for k in ("noise", "lr", "lam"):
+            if k in data["rows"][0]:
+                assert np.isclose(float(algo_cfg[k]), data["rows"][0][k], rtol=1e-5)
+        checked += 1
+    assert checked >= 5 * 7 or not paths

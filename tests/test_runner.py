@@ -60,7 +60,8 @@ def test_cli_happy_path_writes_metrics_and_plots(tmp_path):
     ):
         assert key in m
     assert m["task"] == "reach_1dof" and m["algo"] == "pi2" and m["runs"] == 2
-    assert len(m["learning_curve"]) == 7 and m["rollouts"][-1] == 6 * 15
+    # PI2 as the lab runs it: 10 new (+ 5 reused) roll-outs per update
+    assert len(m["learning_curve"]) == 7 and m["rollouts"][-1] == 6 * 10
     assert m["learning_curve"][-1] < m["learning_curve"][0]
     tuned = OmegaConf.load(ROOT / "configs/tuned/pi2_reach_1dof.yaml").noise
     assert m["config"]["algo"]["noise"] == tuned  # the per-task tuned default

@@ -1,8 +1,7 @@
 # @package algo
 # fd on reach_1dof: tuned values, applied through the root config's
 # defaults list (optional tuned: ${algo}_${task}); command-line overrides win.
-# python -m experiments.repro.tune_all <task> [task.dof=d]: grid of
-# configs/sweep/tune_viapoint*.yaml, preset lab2010, 1 run x 200 updates,
-# score: area under the log-cost curve (results/tuning/*.json).
-noise: 0.003
-lr: 1.0e-5
+# WRITTEN by `python -m experiments.repro.tune_all --configs` from
+# results/tuning/reach_1dof*_fd.json (rule: results/tuning/README.md).
+noise: 0.00027
+lr: 1.0e-05

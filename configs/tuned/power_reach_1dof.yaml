@@ -1,8 +1,7 @@
 # @package algo
 # power on reach_1dof: tuned values, applied through the root config's
 # defaults list (optional tuned: ${algo}_${task}); command-line overrides win.
-# python -m experiments.repro.tune_all <task> [task.dof=d]: grid of
-# configs/sweep/tune_viapoint*.yaml, preset lab2010, 1 run x 200 updates,
-# score: area under the log-cost curve (results/tuning/*.json).
-noise: 0.3
-lam: 1000.0
+# WRITTEN by `python -m experiments.repro.tune_all --configs` from
+# results/tuning/reach_1dof*_power.json (rule: results/tuning/README.md).
+noise: 0.1
+lam: 10000.0

@@ -1,11 +1,11 @@
 # @package algo
 # power on viapoint_ndof: tuned values, applied through the root config's
 # defaults list (optional tuned: ${algo}_${task}); command-line overrides win.
-# python -m experiments.repro.tune_all <task> [task.dof=d]: grid of
-# configs/sweep/tune_viapoint*.yaml, preset lab2010, 1 run x 200 updates,
-# score: area under the log-cost curve (results/tuning/*.json).
-# untuned DOF counts: the 10-DOF values
-per_dof:  # by task.dof; other DOF counts take the values below
-  dof10: {noise: 0.3, lam: 100000.0}
-noise: ${oc.select:algo.per_dof.dof${task.dof}.noise,0.3}
-lam: ${oc.select:algo.per_dof.dof${task.dof}.lam,100000.0}
+# WRITTEN by `python -m experiments.repro.tune_all --configs` from
+# results/tuning/viapoint_ndof*_power.json (rule: results/tuning/README.md).
+per_dof:  # by task.dof; other DOF counts take the 10-DOF values
+  dof2: {noise: 0.3, lam: 100.0}
+  dof10: {noise: 0.03, lam: 10.0}
+  dof50: {noise: 0.01, lam: 10.0}
+noise: ${oc.select:algo.per_dof.dof${task.dof}.noise,0.03}
+lam: ${oc.select:algo.per_dof.dof${task.dof}.lam,10.0}

@@ -23,10 +23,11 @@ THESIS_DOFS = (2, 10, 50)
 def fmt(m: float, s: float | None = None) -> str:
     if not np.isfinite(m):
         return "diverged"
-    txt = f"{m:.0f}" if abs(m) >= 100 else f"{m:.3g}"
+    big = abs(m) >= 1e7 or (s is not None and np.isfinite(s) and abs(s) >= 1e7)
+    txt = f"{m:.3g}" if big or abs(m) < 100 else f"{m:.0f}"
     if s is None or not np.isfinite(s):
         return txt
-    return txt + (f" ± {s:.0f}" if abs(m) >= 100 else f" ± {s:.2g}")
+    return txt + (f" ± {s:.0f}" if 100 <= abs(m) and not big else f" ± {s:.2g}")
 
 
 def _n(n: float) -> str:

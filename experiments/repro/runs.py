@@ -43,7 +43,10 @@ def run(task_name, algo, runs, updates, seed, overrides=(), quiet=False):
 
     ``overrides`` are Hydra overrides (``"task.dof=2"``, ``"algo.rollouts=2"``).
     """
-    task_cfg, algo_cfg = configs.load(task_name, algo, overrides)
+    # updates: the run length PI2's linear annealing spans (algo.updates)
+    task_cfg, algo_cfg = configs.load(
+        task_name, algo, [*overrides, f"updates={int(updates)}"]
+    )
     task = envs.make_task(task_name, **task_cfg)
     learner, params = get_algorithm(algo).build(algo_cfg, task)
     res = run_batched(learner, task, params, seed=seed, runs=runs, updates=updates)

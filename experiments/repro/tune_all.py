@@ -79,7 +79,16 @@ HEADER = """# @package algo
 
 
 def _value(v: float) -> str:
-    return f"{v:.6g}" if "e" not in f"{v:.6g}" else f"{v:.1e}"
+    """A YAML float (a dot in the mantissa: YAML 1.1 reads ``1e-05`` as text)."""
+    txt = f"{v:.6g}"
+    if "e" in txt:
+        mantissa, exponent = txt.split("e")
+        return (
+            f"{float(mantissa):.6g}".rstrip(".")
+            + ("" if "." in mantissa else ".0")
+            + f"e{exponent}"
+        )
+    return txt if "." in txt else f"{txt}.0"
 
 
 def write_configs(out=pathlib.Path("results/tuning"), tuned=TUNED) -> list:
