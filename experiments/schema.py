@@ -69,7 +69,8 @@ def _sources(base: str):
     if base == "pi2":
         from pijax import pi2
 
-        return [pi2.PI2Config, pi2.pi2_params], set()
+        # task: the builder's shape check (issue 33), not a setting
+        return [pi2.PI2Config, pi2.pi2_params], {"task"}
     raise ValueError(f"unknown base node {base!r}; valid: {', '.join(RUNNER_KEYS)}")
 
 
