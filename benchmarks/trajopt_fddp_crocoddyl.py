@@ -32,7 +32,8 @@ iterations, statuses, whether the final costs agree (relative difference
 turns (best of ``--reps``; a loop one by one counts each problem's best). The
 last line holds the ratios.
 
-Exit status: 1 when crocoddyl is missing or a final cost disagrees.
+Exit status: 1 when crocoddyl is missing or a final cost disagrees (Box-FDDP:
+with crocoddyl's stop tightened to 1e-12, also printed).
 """
 
 from __future__ import annotations
@@ -269,7 +270,10 @@ def compare(name, problem, params, X0, crocs, box: bool, reps: int, tight=None):
         f"{1e3 * single['croc']:.3f} ms); {n} batched {1e3 * many['batched']:.2f} "
         f"ms (x{t_batch:.2f} crocoddyl one by one, {1e3 * croc_loop.best.sum():.2f} ms)"
     )
-    return bool(agree.all()), int(agree.sum()), n, t_single, t_batch
+    # (Box-FDDP: judged against crocoddyl's tightened stop, its default 5e-5
+    # leaving costs above the optimum)
+    ok = agree.all() or (tight is not None and close.all())
+    return bool(ok), int(agree.sum()), n, t_single, t_batch
 
 
 def main(argv=None) -> int:
