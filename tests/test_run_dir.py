@@ -19,6 +19,7 @@ import subprocess
 import sys
 import textwrap
 
+import jax
 import numpy as np
 import pytest
 
@@ -170,9 +171,13 @@ def test_two_processes_into_one_folder_second_exits_2_first_as_alone(tmp_path):
     cfg = configs.composed([*args, f"seed={winner}", "progress=false"])
     alone = tmp_path / "alone"
     alone.mkdir()
+    x64 = bool(jax.config.jax_enable_x64)
     _set_precision(cfg)  # as the CLI does (float32 here)
-    family, task, learner, params = build(cfg)
-    ref = policy_search.run(cfg, alone, task, learner, params)
+    try:
+        family, task, learner, params = build(cfg)
+        ref = policy_search.run(cfg, alone, task, learner, params)
+    finally:  # the rest of this worker's tests run in float64 (conftest)
+        jax.config.update("jax_enable_x64", x64)
     got = json.loads((folder / "metrics.json").read_text())
     assert got["config"]["seed"] == winner
     np.testing.assert_array_equal(got["learning_curve"], ref["learning_curve"])
