@@ -110,7 +110,9 @@ def test_every_task_alone_picks_an_algorithm_that_solves_it(task, keep_precision
 
 
 @pytest.mark.parametrize("task,algo", sorted(REFUSED))
-def test_refused_pairs_fail_preflight_with_one_line(task, algo, tmp_path):
+def test_refused_pairs_fail_preflight_with_one_line(
+    task, algo, tmp_path, keep_precision
+):
     plain, choices = _composed_with_choices([f"task={task}", f"algo={algo}"])
     with pytest.raises(ValueError, match=REFUSED[(task, algo)]):
         runner.validate_job(plain, tmp_path / "o", choices)
