@@ -292,11 +292,9 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
         unresolvable = (
             failed & s.feasible & (expected_full <= 100 * eps * jnp.abs(J_cur))
         )
-        recheck = unresolvable & (mu_pass > sp.mu_min) & ~s.rechecked
-        capped = failed & (mu > sp.mu_max) & ~recheck
-        stuck = (unresolvable & ~recheck) | capped
-        mu = jnp.where(recheck, 0.0, mu)
-        delta = jnp.where(recheck, 1.0, delta)
+        recheck, capped, stuck, mu, delta = S._stop_rule(
+            failed, unresolvable, mu_pass, mu, delta, s.rechecked, sp
+        )
         status = jnp.select(
             [certified, (~bwd.ok & ~retry) | (capped & ~any_finite), stuck],
             [S.CONVERGED, S.DIVERGED, S.STALLED],
@@ -334,19 +332,6 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
         if not carry_K:  # one backward pass at the final iterate
             _, bwd = pass_at(s)
             k, K, Vxx = bwd.k, bwd.K, bwd.Vxx
-        return S.TrajOptResult(
-            X=s.X,
-            U=s.U,
-            k=k,
-            K=K,
-            cost=s.cost,
-            cost_history=s.history,
-            iterations=s.it,
-            mu=s.mu,
-            status=s.status,
-            Vxx=Vxx,
-            expected_reduction=s.expected,
-            grad=s.grad,
-        )
+        return S._result(s, k, K, Vxx)
 
     return init, body, finish

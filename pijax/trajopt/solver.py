@@ -537,6 +537,43 @@ def _mu_down(mu, delta, sp: SolverParams):
     return jnp.where(mu > sp.mu_min, mu, 0.0), delta
 
 
+def _stop_rule(failed, unresolvable, mu_pass, mu, delta, rechecked, sp):
+    """The shooting variants' rule after a failed line search:
+    ``(recheck, capped, stuck, mu, delta)``. A failed search with an expected
+    reduction below the precision of the cost (``unresolvable``), or with mu
+    past its cap, cannot be helped by more mu. At a mu above mu_min the model's
+    reduction is the regularised one, so the first such search resets mu to 0
+    instead (``recheck``): the next pass checks the certificate at minimal
+    regularisation, and only a second one without an accepted step between is
+    stalled."""
+    recheck = unresolvable & (mu_pass > sp.mu_min) & ~rechecked
+    capped = failed & (mu > sp.mu_max) & ~recheck
+    stuck = (unresolvable & ~recheck) | capped
+    mu = jnp.where(recheck, 0.0, mu)
+    delta = jnp.where(recheck, 1.0, delta)
+    return recheck, capped, stuck, mu, delta
+
+
+def _result(s, k, K, Vxx) -> TrajOptResult:
+    """A solver state's :class:`TrajOptResult` (the state of any variant with
+    the fields ``X, U, cost, history, it, mu, status, expected, grad``), with
+    the gains ``k, K`` and value Hessians ``Vxx`` its ``finish`` settled on."""
+    return TrajOptResult(
+        X=s.X,
+        U=s.U,
+        k=k,
+        K=K,
+        cost=s.cost,
+        cost_history=s.history,
+        iterations=s.it,
+        mu=s.mu,
+        status=s.status,
+        Vxx=Vxx,
+        expected_reduction=s.expected,
+        grad=s.grad,
+    )
+
+
 def _machinery(
     problem: Problem, config: SolverConfig, params, sp, dtype, lean_gains=False
 ):
@@ -959,18 +996,11 @@ def _machinery(
         slot = jnp.arange(s.history.shape[0]) == it
         history = jnp.where(slot & stepped, cost, s.history)
 
-        # A failed search with an expected reduction below the precision of
-        # the cost, or with mu past its cap, cannot be helped by more mu. At a
-        # mu above mu_min the model's reduction is the regularised one, so the
-        # first such search resets mu to 0 instead: the next pass checks the
-        # certificate at minimal regularisation (where the model is PD there),
-        # and only a second one without an accepted step between is stalled.
+        # a failed search that more mu cannot help: _stop_rule
         unresolvable = failed & (expected_full <= 100 * eps * jnp.abs(J_cur))
-        recheck = unresolvable & (mu_pass > sp.mu_min) & ~s.rechecked
-        capped = failed & (mu > sp.mu_max) & ~recheck
-        stuck = (unresolvable & ~recheck) | capped
-        mu = jnp.where(recheck, 0.0, mu)
-        delta = jnp.where(recheck, 1.0, delta)
+        recheck, capped, stuck, mu, delta = _stop_rule(
+            failed, unresolvable, mu_pass, mu, delta, s.rechecked, sp
+        )
         status = jnp.select(
             [
                 certified,
@@ -1014,20 +1044,7 @@ def _machinery(
             _, _, bwd = regularised_pass(s)
             k, K = bwd.k, bwd.K
             Vxx = s.S if carry_S else bwd.Vxx
-        return TrajOptResult(
-            X=s.X,
-            U=s.U,
-            k=k,
-            K=K,
-            cost=s.cost,
-            cost_history=s.history,
-            iterations=s.it,
-            mu=s.mu,
-            status=s.status,
-            Vxx=Vxx,
-            expected_reduction=s.expected,
-            grad=s.grad,
-        )
+        return _result(s, k, K, Vxx)
 
     return init, body, finish
 
