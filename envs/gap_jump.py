@@ -21,32 +21,55 @@ each fitted into the DMPs and simulated on native physics, by a rule fixed
 before any learning: among the jumps that land upright, with no roll or yaw
 penalty, all four feet past the far edge and the tail still over the gap (the
 jump "barely reaches the other side without falling into the gap"), the one
-with the smallest forcing term ``a1 sum f^2`` (39; nose progress 0.412 m,
-hind feet 2.8 cm past the edge, tail 0.8 cm short of it).
+with the smallest forcing term ``a1 sum f^2`` (39 under the DMP constants of
+that search, ``tau = 1`` s, ``alpha_x = 4``; nose progress 0.412 m, hind feet
+2.8 cm past the edge, tail 0.8 cm short of it). The nodes are kept under the
+lab2010 constants of rule 2 below: the fit reproduces the same joint motion
+(to 7e-3 rad) and the jump ends within 1 mm of the same place.
 
 Cost (thesis eqs 6.34-6.37), summed over the ``N = duration / dmp_dt`` DMP
-steps (the thesis absorbs ``dt`` into the weights, Table 6.1):
+steps and multiplied by ``dmp_dt / 0.01 s`` (:data:`COST_STEP`):
 
     r_t = r_roll + r_yaw + sum_i (a1 f_i,t^2 + 0.5 a2 theta_i^T theta_i)
     r_roll = 100 (|roll_t| - 0.3)^2 if |roll_t| > 0.3, else 0
     r_yaw  = 100 (|yaw_t| - 0.1)^2  if |yaw_t| > 0.1, else 0
     phi    = 50000 (goal - x_nose(t_N))^2
 
-with ``a1 = 1e-6``, ``a2 = 1e-8``; ``f_i,t`` is DMP ``i``'s forcing term in
-the units of eq. 6.1 (the ``tau z'`` equation, rad / s^2 for ``tau = 1`` s;
-about the reference's acceleration, the thesis's "squared acceleration of
-each DOF") and the parameter term is PI2's control cost
-(``control_weight = a2``). Because ``dt`` is absorbed, the weight of every
-running term relative to ``phi`` grows with the number of steps: the DMPs,
-PI2 and the running cost use ``dmp_dt = 10`` ms, the step of the CLMC lab's
-PI2 code, while the PD servo and the physics run at ``dt = 2`` ms on the DMP
-reference interpolated linearly (:func:`servo_reference`); roll and yaw are
-taken at the DMP steps. The goal line is not stated in the thesis; it is put
-where the thesis's learned jump ends, about 15 cm beyond the demonstration's
-nose (Fig. 6.4 caption): ``goal = gap + goal_beyond``, ``goal_beyond = 0.442``
-m (the demonstration's nose ends at 0.432 m). Falling into the gap shows as a
-low ``x_nose`` (the dog is caught by a plane 0.25 m below) and, mostly, a
-large roll or yaw.
+The printed constants stay (issue 30, rule 1): ``a2 = 1e-8``, the roll / yaw
+weights 100 and thresholds, ``w_goal = 50000``, 12 DMPs x 50 basis functions,
+PI2 with 10 roll-outs then 5 kept + 5 new, eq. 6.27 as written. The
+constants the thesis leaves unstated are fixed by three rules, each applied
+before any learning (issue 30; results/gap_jump/README.md, "The rules"):
+
+* **Rule 2, the lab2010 DMP time constants** (the rest of chapter 6,
+  :mod:`envs.kinematic`'s ``lab2010`` preset, the CLMC lab's ``dcp.m``):
+  ``time_constant = duration / 0.5`` (2 s for the 1 s jump) and
+  ``alpha_x = alpha_z / 3``; the running terms (roll, yaw, forcing and
+  parameter terms) are multiplied by ``dmp_dt / 0.01 s``, so that their
+  weight against ``phi`` does not depend on the integration step (the lab's
+  10 ms step gives the factor 1 and the thesis's absorbed-``dt`` sum).
+* **Rule 3, "slightly penalized"** (thesis 6.4.4): on the demonstration,
+  before learning, the forcing and parameter terms together are at most 20 %
+  of the cost. ``f_i,t`` is DMP ``i``'s forcing term in the units of eq. 6.1
+  (the ``tau z'`` equation: ``tau^2 y'' + ...``, rad / s^2 times ``tau^2``);
+  the printed ``a1 = 1e-6`` in these units gives more, so ``a1`` is
+  multiplied by one unit factor ``a1_unit``, the largest power of ten
+  (``10^-k``, ``k >= 0``) for which the share is at most 20 % (
+  :func:`a1_unit_by_rule`; the committed default is checked by a test).
+* **Rule 4, the goal line from geometry**: the thesis's success is "the
+  entire robot's body comes to rest on the other side of the gap", so the goal
+  is the nose position at which the rearmost point of the robot, standing in
+  its rest pose (the DMPs' end pose, ``g = y0``), is at the far edge:
+  ``goal = gap + L_rest`` with ``L_rest`` the nose-to-rearmost length of the
+  model's geoms in that pose (:func:`rest_length`; 0.30 m, the body box's
+  length: the tail is behind the hind feet), unless ``goal_beyond`` is given.
+
+The DMPs, PI2 and the running cost use ``dmp_dt = 10`` ms, the step of the
+CLMC lab's PI2 code, while the PD servo and the physics run at ``dt = 2`` ms on
+the DMP reference interpolated linearly (:func:`servo_reference`); roll and
+yaw are taken at the DMP steps. Falling into the gap shows as a low
+``x_nose`` (the dog is caught by a plane 0.25 m below) and, mostly, a large
+roll or yaw.
 """
 
 from __future__ import annotations
@@ -63,6 +86,15 @@ from envs import gap_jump_model as gm
 from envs import physics
 from pijax import dmp
 from pijax.task import RolloutResult, TaskSpec
+
+# Rule 2: the running terms are weighted by dmp_dt / COST_STEP (the lab's 10 ms)
+COST_STEP = 0.01
+# Rule 3: the unit factor of a1 that a1_unit_by_rule gives on the committed
+# demonstration (tests/test_gap_jump.py checks it; results/gap_jump/README.md)
+A1_UNIT = 1e-4
+# Rule 3: "slightly penalized" = forcing + parameter terms <= this share of the
+# demonstration's cost
+SLIGHT_SHARE = 0.2
 
 # Spline nodes of the demonstration: foot position (x forward, z up) relative
 # to the hip, in metres, at the node times (s); ``z_stand`` is the standing
@@ -88,14 +120,19 @@ class GapJumpSettings:
         duration, dt: movement duration and servo period (= model timestep).
         dmp_dt: time step of the DMPs, of PI2 and of the running cost (a
             multiple of ``dt``); the servo interpolates the DMP reference.
-        n_basis, alpha_z, beta_z, alpha_x, formulation: DMP constants.
+        n_basis, alpha_z, beta_z, formulation: DMP constants.
+        alpha_x: canonical decay; ``None``: ``alpha_z / 3`` (rule 2, lab2010).
+        time_constant: ``tau`` of eq. 6.1, s; ``None``: ``duration / 0.5``
+            (rule 2, lab2010).
         physics: ``"native"`` (mujoco.rollout) or ``"mjx"``; nthread: native pool.
-        gap: gap width in m; goal_beyond: goal line beyond the far edge, m.
+        gap: gap width in m; goal_beyond: goal line beyond the far edge, m;
+            ``None``: :func:`rest_length` of the model (rule 4).
         start_x: initial x of the body centre (front feet 2.7 cm behind the edge).
         kp, kd: PD gains of every joint (N m / rad, N m s / rad).
         torque_limit: per-joint torque bound, N m.
-        a1, a2: weights of eq. 6.34; w_roll, w_yaw, roll_max, yaw_max: eqs
-            6.35-6.36; w_goal: eq. 6.37.
+        a1, a2: weights of eq. 6.34 as printed; a1_unit: unit factor of
+            ``a1`` (rule 3, :func:`a1_unit_by_rule`); w_roll, w_yaw,
+            roll_max, yaw_max: eqs 6.35-6.36; w_goal: eq. 6.37.
         init_noise: std of a per-run perturbation of the demonstration weights.
     """
 
@@ -105,18 +142,20 @@ class GapJumpSettings:
     n_basis: int = 50
     alpha_z: float = 25.0
     beta_z: float = 6.25
-    alpha_x: float = 4.0
+    alpha_x: float | None = None
+    time_constant: float | None = None
     formulation: str = "ijspeert2013"
     physics: str = "native"
     nthread: int | None = None
     gap: float = 0.14
-    goal_beyond: float = 0.442
+    goal_beyond: float | None = None
     start_x: float = -0.13
     kp: float = 30.0
     kd: float = 0.3
     torque_limit: float = 5.0
     a1: float = 1e-6
     a2: float = 1e-8
+    a1_unit: float = A1_UNIT
     w_roll: float = 100.0
     w_yaw: float = 100.0
     roll_max: float = 0.3
@@ -127,7 +166,7 @@ class GapJumpSettings:
     def __post_init__(self):
         checks = {
             "gap": (self.gap, 0.0, 1.0),
-            "goal_beyond": (self.goal_beyond, 0.0, 1.5),
+            "a1_unit": (self.a1_unit, 1e-12, 1.0),
             "kp": (self.kp, 1e-9, 1e4),
             "kd": (self.kd, 0.0, 1e3),
             "torque_limit": (self.torque_limit, 1e-9, 1e3),
@@ -136,9 +175,20 @@ class GapJumpSettings:
             "dt": (self.dt, 1e-4, 0.01),
             "dmp_dt": (self.dmp_dt, 1e-4, 0.05),
         }
+        optional = {
+            "goal_beyond": (self.goal_beyond, 0.0, 1.5),
+            "alpha_x": (self.alpha_x, 1e-3, 100.0),
+            "time_constant": (self.time_constant, 1e-3, 100.0),
+        }
+        checks.update({k: c for k, c in optional.items() if c[0] is not None})
         for key, (v, lo, hi) in checks.items():
-            if not (np.isfinite(v) and lo <= v <= hi):
-                raise ValueError(f"task.{key} must be in [{lo}, {hi}], got {v}")
+            if not (_is_real(v) and np.isfinite(v) and lo <= v <= hi):
+                raise ValueError(f"task.{key} must be in [{lo}, {hi}], got {v!r}")
+        # rule 2 (module doc): the lab2010 DMP constants where none is given
+        if self.alpha_x is None:
+            object.__setattr__(self, "alpha_x", self.alpha_z / 3.0)
+        if self.time_constant is None:
+            object.__setattr__(self, "time_constant", self.duration / 0.5)
         if self.physics not in physics.BACKENDS:
             raise ValueError(
                 f"task.physics must be one of {', '.join(physics.BACKENDS)}, "
@@ -160,8 +210,18 @@ class GapJumpSettings:
         return int(round(self.dmp_dt / self.dt))
 
     @property
-    def goal(self) -> float:
-        return self.gap + self.goal_beyond
+    def cost_scale(self) -> float:
+        """Multiplier of every running term, ``dmp_dt / 0.01 s`` (rule 2)."""
+        return self.dmp_dt / COST_STEP
+
+    @property
+    def a1_effective(self) -> float:
+        """``a1`` in this model's units: ``a1 * a1_unit`` (rule 3)."""
+        return self.a1 * self.a1_unit
+
+
+def _is_real(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
 
 
 def leg_ik(x, z, knee_sign: float, g: gm.DogGeometry = gm.DOG):
@@ -299,13 +359,18 @@ class GapJumpTask:
         qpos0[3] = 1.0
         qpos0[7:] = self.q_start
         self.physics = physics.ArmPhysics(self.model, qpos0, s.physics, s.nthread)
-        self.control_weight = jnp.full((12,), s.a2)  # 0.5 a2 theta^T theta
+        # rule 4: the goal line where the resting body's rear reaches the far edge
+        self.rest_length = rest_length(self.model, qpos0)
+        beyond = self.rest_length if s.goal_beyond is None else s.goal_beyond
+        self.goal = s.gap + beyond
+        # 0.5 a2 theta^T theta per DMP step, times dmp_dt / 0.01 s (rule 2)
+        self.control_weight = jnp.full((12,), s.a2 * s.cost_scale)
         psi = np.asarray(dmp.activations(self.dmp))
         self.activation = jnp.asarray(np.broadcast_to(psi[:, None], (N, 12, B)))
         self.theta_demo = np.asarray(dmp.fit(self.dmp, self.demo, goal=self.goal_q))
         self.kp = np.full((N * s.substeps, 12), s.kp)
         self.kd = np.full((N * s.substeps, 12), s.kd)
-        self.info = {"gap": s.gap, "goal": s.goal}
+        self.info = {"gap": s.gap, "goal": self.goal}
 
     # ------------------------------------------------------------ interface
     def initial_theta(self, key: jax.Array) -> jax.Array:
@@ -341,17 +406,42 @@ class GapJumpTask:
         ctrl = physics.pd_controls(kp, kd, y, yd)
         return JumpSim(self.physics.rollout(ctrl).qpos, ref)
 
-    def cost_terms(self, sim: JumpSim) -> tuple[jax.Array, jax.Array]:
-        """``(q [N], phi [])`` of eqs 6.34-6.37 (parameter cost excluded)."""
+    def running_terms(self, sim: JumpSim) -> dict[str, jax.Array]:
+        """Eqs 6.34-6.36 per DMP step, each ``[N]``, times ``dmp_dt / 0.01``:
+        ``roll``, ``yaw`` and ``acceleration`` (``a1 sum_i f_i,t^2``)."""
         s = self.settings
         at_dmp_steps = sim.qpos[self.substeps :: self.substeps]  # t_1 .. t_N
         roll, yaw = quat_roll_yaw(at_dmp_steps[:, 3:7])
-        r_roll = s.w_roll * jnp.maximum(jnp.abs(roll) - s.roll_max, 0.0) ** 2
-        r_yaw = s.w_yaw * jnp.maximum(jnp.abs(yaw) - s.yaw_max, 0.0) ** 2
-        q = r_roll + r_yaw + s.a1 * jnp.sum(sim.ref.f**2, axis=-1)  # eq. 6.34
+        c = s.cost_scale
+        return {
+            "roll": c * s.w_roll * jnp.maximum(jnp.abs(roll) - s.roll_max, 0.0) ** 2,
+            "yaw": c * s.w_yaw * jnp.maximum(jnp.abs(yaw) - s.yaw_max, 0.0) ** 2,
+            "acceleration": c * s.a1_effective * jnp.sum(sim.ref.f**2, axis=-1),
+        }
+
+    def cost_terms(self, sim: JumpSim) -> tuple[jax.Array, jax.Array]:
+        """``(q [N], phi [])`` of eqs 6.34-6.37 (parameter cost excluded)."""
+        terms = self.running_terms(sim)
+        q = terms["roll"] + terms["yaw"] + terms["acceleration"]  # eq. 6.34
         x_nose = nose_x(sim.qpos[-1], self.geometry.body_size[0])
-        phi = s.w_goal * (s.goal - x_nose) ** 2  # eq. 6.37
+        phi = self.settings.w_goal * (self.goal - x_nose) ** 2  # eq. 6.37
         return q, phi
+
+    def cost_breakdown(self, theta) -> dict[str, float]:
+        """The noiseless cost of ``theta: [D, B]`` term by term: ``terminal``
+        (eq. 6.37), ``acceleration``, ``parameter`` (the two of eq. 6.34),
+        ``roll``, ``yaw`` (eqs 6.35-6.36), each summed over the steps, and
+        ``total``; ``slight_share`` = (acceleration + parameter) / total."""
+        th = jnp.asarray(theta)
+        sim = self.simulate(th)
+        out = {k: float(jnp.sum(v)) for k, v in self.running_terms(sim).items()}
+        x_nose = nose_x(sim.qpos[-1], self.geometry.body_size[0])
+        out["terminal"] = float(self.settings.w_goal * (self.goal - x_nose) ** 2)
+        per_step = 0.5 * jnp.sum(self.control_weight * jnp.sum(th**2, axis=-1))
+        out["parameter"] = float(self.spec.n_steps * per_step)
+        out["total"] = float(sum(out[k] for k in COST_TERMS))
+        out["slight_share"] = (out["acceleration"] + out["parameter"]) / out["total"]
+        return out
 
     def rollout(self, theta_t: jax.Array) -> RolloutResult:
         sim = self.simulate(theta_t)
@@ -375,6 +465,9 @@ class GapJumpTask:
 
     def metrics(self, theta) -> dict[str, Any]:
         """Jump numbers of the noiseless rollout of ``theta: [D, B]`` or ``[R, D, B]``.
+
+        ``cost_terms`` holds :meth:`cost_breakdown` at the ``start`` (the
+        demonstration) and at the ``end`` (``theta``).
 
         Returns (per run where ``theta`` has a run axis): ``nose_progress`` and
         ``body_progress`` (forward travel of the nose and of the body centre,
@@ -434,7 +527,16 @@ class GapJumpTask:
             **end,
             **at_rest,
             "cost": float(noiseless_cost(self, th)),
+            "cost_terms": {
+                "start": self._start_terms(),
+                "end": self.cost_breakdown(th),
+            },
         }
+
+    def _start_terms(self) -> dict[str, float]:
+        if not hasattr(self, "_start"):
+            self._start = self.cost_breakdown(self.theta_demo)
+        return self._start
 
     def pose_metrics(self, qpos: np.ndarray) -> dict[str, Any]:
         """Metrics of a state trajectory ``qpos: [N + 1, 19]`` (see :meth:`metrics`)."""
@@ -464,6 +566,53 @@ class GapJumpTask:
             "max_roll": float(np.max(np.abs(roll))),
             "max_yaw": float(np.max(np.abs(yaw))),
         }
+
+
+COST_TERMS = ("terminal", "acceleration", "parameter", "roll", "yaw")
+
+
+def rest_length(model: mujoco.MjModel, qpos: np.ndarray) -> float:
+    """Forward distance from the robot's rearmost point to its nose in the pose
+    ``qpos`` (rule 4: the rest pose), from the model's geoms.
+
+    Each robot geom's rear extent along world x is its centre minus its
+    half-extent along x (box: ``sum_j |R_xj| size_j``; sphere: radius;
+    capsule: ``|R_xz| half_length + radius``).
+    """
+    d = mujoco.MjData(model)
+    d.qpos[:] = qpos
+    mujoco.mj_kinematics(model, d)
+    rear = np.inf
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] == 0:  # the world: platforms, catch plane
+            continue
+        size, rot = model.geom_size[g], d.geom_xmat[g].reshape(3, 3)
+        kind = model.geom_type[g]
+        if kind == mujoco.mjtGeom.mjGEOM_BOX:
+            half = float(np.abs(rot[0]) @ size)
+        elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+            half = float(size[0])
+        elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            half = float(abs(rot[0, 2]) * size[1] + size[0])
+        else:
+            raise ValueError(f"rest_length: unsupported geom type {kind}")
+        rear = min(rear, d.geom_xpos[g, 0] - half)
+    return float(d.site("nose").xpos[0] - rear)
+
+
+def a1_unit_by_rule(settings: GapJumpSettings = GapJumpSettings()) -> float:
+    """Rule 3: the largest ``10^-k`` (``k >= 0``) for which the forcing and
+    parameter terms of the demonstration are at most :data:`SLIGHT_SHARE` of
+    its cost (the printed ``a1`` times that factor).
+
+    Raises:
+        ValueError: the parameter term alone exceeds the share.
+    """
+    for k in range(13):
+        task = GapJumpTask(dataclasses.replace(settings, a1_unit=10.0**-k))
+        if task.cost_breakdown(task.theta_demo)["slight_share"] <= SLIGHT_SHARE:
+            return 10.0**-k
+    raise ValueError("the parameter term alone exceeds the 'slightly penalized' share")
 
 
 def make_gap_jump(**kw) -> GapJumpTask:

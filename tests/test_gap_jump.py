@@ -89,7 +89,7 @@ def test_cost_matches_eqs_6_34_to_6_37():
     d.qpos[:] = qpos[-1]
     mujoco.mj_kinematics(task.model, d)
     x_nose = d.site("nose").xpos[0]  # the model's nose site, not the formula
-    assert float(phi) == pytest.approx(s.w_goal * (s.goal - x_nose) ** 2, rel=1e-9)
+    assert float(phi) == pytest.approx(s.w_goal * (task.goal - x_nose) ** 2, rel=1e-9)
     # roll and yaw of the body from its rotation matrix (ZYX Euler angles)
     R = np.array([np.asarray(d.xmat[task.model.body("torso").id]).reshape(3, 3)])
     roll, yaw = np.arctan2(R[:, 2, 1], R[:, 2, 2]), np.arctan2(R[:, 1, 0], R[:, 0, 0])
@@ -102,10 +102,98 @@ def test_cost_matches_eqs_6_34_to_6_37():
     want = (
         100 * np.maximum(np.abs(roll_t) - 0.3, 0) ** 2
         + 100 * np.maximum(np.abs(yaw_t) - 0.1, 0) ** 2
-        + 1e-6 * np.sum(f**2, axis=1)
+        + 1e-6 * s.a1_unit * np.sum(f**2, axis=1)
     )
     assert np.allclose(np.asarray(q), want, rtol=1e-12)
     assert np.allclose(task.control_weight, 1e-8)  # 0.5 a2 theta^T theta via PI2
+
+
+def test_rule_2_lab2010_constants_and_step_scaling():
+    """tau = duration / 0.5 and alpha_x = alpha_z / 3 (lab2010); a DMP step
+    of 20 ms halves the steps and doubles each running term's weight, so a
+    constant per-step term sums to the same cost."""
+    s = gj.GapJumpSettings()
+    assert s.time_constant == pytest.approx(2.0) and s.dmp_config().tau == 2.0
+    assert s.alpha_x == pytest.approx(25.0 / 3.0)
+    short = gj.GapJumpSettings(duration=0.4)
+    assert short.time_constant == pytest.approx(0.8)
+    coarse = gj.make_gap_jump(dmp_dt=0.02, **SHORT)
+    assert coarse.settings.cost_scale == pytest.approx(2.0)
+    np.testing.assert_allclose(coarse.control_weight, 2e-8)
+    # the forcing term of one constant f sums to the same cost on both grids
+    sims = {}
+    for task in (gj.make_gap_jump(**SHORT), coarse):
+        n = task.spec.n_steps
+        ref = task.reference(jnp.zeros((n, 12, task.spec.n_basis)))
+        f = jnp.ones_like(ref.f)
+        sim = gj.JumpSim(
+            jnp.zeros((n * task.substeps + 1, 19)).at[:, 3].set(1.0), ref._replace(f=f)
+        )
+        sims[n] = float(jnp.sum(task.running_terms(sim)["acceleration"]))
+    a, b = sims.values()
+    assert a == pytest.approx(b, rel=1e-12) and a > 0
+    assert gj.GapJumpSettings(alpha_x=4.0, time_constant=1.0).alpha_x == 4.0
+
+
+@pytest.fixture(scope="module")
+def shares():
+    """Rule 3's shares on the whole demonstration, per a1 unit factor 10^-k."""
+    return {
+        k: gj.GapJumpTask(gj.GapJumpSettings(a1_unit=10.0**-k)).cost_breakdown(
+            gj.GapJumpTask().theta_demo
+        )
+        for k in (0, 3, 4)
+    }
+
+
+def test_rule_3_slightly_penalized_share(shares):
+    """The committed a1_unit is the largest 10^-k that keeps forcing +
+    parameter terms <= 20 % of the demonstration's cost; 10x larger breaks it."""
+    k = -round(np.log10(gj.A1_UNIT))
+    assert gj.GapJumpSettings().a1_unit == gj.A1_UNIT
+    assert shares[k]["slight_share"] <= gj.SLIGHT_SHARE < shares[k - 1]["slight_share"]
+    assert shares[0]["slight_share"] > gj.SLIGHT_SHARE  # the printed a1 alone fails
+    b = shares[k]
+    assert b["total"] == pytest.approx(sum(b[t] for t in gj.COST_TERMS), rel=1e-12)
+    assert b["slight_share"] == pytest.approx(
+        (b["acceleration"] + b["parameter"]) / b["total"], rel=1e-12
+    )
+    # the forcing term scales with a1; the others do not
+    assert shares[0]["acceleration"] == pytest.approx(1e4 * shares[4]["acceleration"])
+    assert shares[0]["terminal"] == pytest.approx(shares[4]["terminal"], rel=1e-12)
+    # the task's noiseless cost is the same sum
+    from pijax.task import noiseless_cost
+
+    task = gj.GapJumpTask()
+    assert float(noiseless_cost(task, jnp.asarray(task.theta_demo))) == pytest.approx(
+        b["total"], rel=1e-9
+    )
+
+
+def test_rule_4_goal_line_from_the_resting_body():
+    """The goal: gap + nose-to-rear length of the standing robot (the torso
+    box's length, its rear is behind the hind feet), from the model's geoms."""
+    task = gj.make_gap_jump(**SHORT)
+    g = task.geometry
+    assert task.rest_length == pytest.approx(2 * g.body_size[0], abs=1e-12)
+    assert task.goal == pytest.approx(task.settings.gap + 0.30, abs=1e-12)
+    # a body whose nose is on the goal has its rear on the far edge
+    q = np.asarray(task.physics.qpos0).copy()
+    q[0] += task.goal - (q[0] + g.body_size[0])
+    m = mujoco.MjData(task.model)
+    m.qpos[:] = q
+    mujoco.mj_kinematics(task.model, m)
+    assert m.site("tail").xpos[0] == pytest.approx(task.settings.gap, abs=1e-12)
+    hind = min(m.site(f"{leg}_foot").xpos[0] for leg in ("HL", "HR"))
+    assert hind - g.foot_radius > task.settings.gap  # the feet are not the rear
+    # pitched nose-up by 0.3 rad, the body box's upper rear corner is the rear
+    p = q.copy()
+    p[3:7] = [np.cos(0.15), 0.0, -np.sin(0.15), 0.0]
+    hx, hz = g.body_size[0], g.body_size[2]
+    want = hx * np.cos(0.3) + hx * np.cos(0.3) + hz * np.sin(0.3)  # nose x - rear x
+    nose_to_rear = gj.rest_length(task.model, p)
+    assert nose_to_rear == pytest.approx(want, abs=1e-9)
+    assert gj.make_gap_jump(goal_beyond=0.2, **SHORT).goal == pytest.approx(0.34)
 
 
 def test_huge_noise_rollouts_are_counted_not_learned_from():
@@ -127,6 +215,10 @@ def test_bad_settings_name_the_key():
         gj.make_gap_jump(physics="gpu")
     with pytest.raises(ValueError, match="task.dmp_dt"):
         gj.make_gap_jump(dmp_dt=0.005)
+    with pytest.raises(ValueError, match="task.a1_unit"):
+        gj.make_gap_jump(a1_unit=0.0)
+    with pytest.raises(ValueError, match="task.time_constant"):
+        gj.make_gap_jump(time_constant=-1.0)
     with pytest.raises(ValueError, match="unknown gap_jump setting"):
         gj.make_gap_jump(gapp=0.1)
 
