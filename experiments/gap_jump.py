@@ -6,6 +6,8 @@ Usage::
     python -m experiments.gap_jump --algos pi2 --runs 2 --out /tmp/gj
     python -m experiments.gap_jump --tune    # the grid rule on seed 1: tuning.json
     python -m experiments.gap_jump --study   # PI2 over seeds 1, 2: study_100.json
+    python -m experiments.gap_jump --agreement  # native vs MJX: agreement.json
+    python -m experiments.gap_jump --diagnose   # diagnostics: diagnose.json
 
 Each learner is built exactly as the runner builds it (Hydra config
 ``task=gap_jump algo=<name>``: ``configs/task/gap_jump.yaml`` and the
@@ -22,8 +24,11 @@ on this one). Writes into
 * ``fig6_5_strobe.png``: stroboscopic frames of the demonstration (top) and of
   PI2's learned jump (bottom, run 0, the configured PI2);
   ``gap_jump_before_after.gif``;
-* ``metrics.json``: curves, jump distances before / after for every run, the
-  acceptance numbers; ``README.md`` comparing them with the thesis.
+* ``metrics.json``: curves, jump distances before / after for every run, each
+  cost term at the start and the end, issue 30's acceptance points of PI2
+  (:func:`acceptance`); ``learned_theta.npz``: PI2's final weights (for
+  ``--agreement`` and ``--diagnose``); ``README.md`` (written by hand)
+  comparing them with the thesis.
 """
 
 from __future__ import annotations
@@ -214,6 +219,59 @@ def jump_frames(task, qpos: np.ndarray, n_frames: int, size=(360, 200)):
     return frames
 
 
+def drawn_frames(task, qpos: np.ndarray, n_frames: int, size=(360, 200)):
+    """Side-view frames of ``qpos: [T, nq]`` drawn with matplotlib from native
+    MuJoCo's geom positions (``mj_kinematics``): the x-z outline of the
+    platforms, the torso box, the leg capsules and the feet. For machines
+    without an OpenGL context (:func:`jump_frames` returns ``None``)."""
+    import matplotlib.pyplot as plt
+    import mujoco
+    from matplotlib.patches import Circle, Polygon
+
+    m, d = task.model, mujoco.MjData(task.model)
+    gap = task.settings.gap
+    frames = []
+    for i in np.linspace(0, len(qpos) - 1, n_frames).astype(int):
+        d.qpos[:] = qpos[i]
+        mujoco.mj_kinematics(m, d)
+        fig = plt.figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
+        ax = fig.add_axes((0, 0, 1, 1))
+        for x0, x1 in ((-1.0, 0.0), (gap, gap + 1.5)):  # platform tops at z = 0
+            ax.add_patch(
+                Polygon([(x0, 0), (x1, 0), (x1, -0.2), (x0, -0.2)], color="0.6")
+            )
+        for g in range(m.ngeom):
+            if m.geom_bodyid[g] == 0:
+                continue
+            pos, rot, size_g = (
+                d.geom_xpos[g],
+                d.geom_xmat[g].reshape(3, 3),
+                m.geom_size[g],
+            )
+            kind = m.geom_type[g]
+            if kind == mujoco.mjtGeom.mjGEOM_BOX:  # the x-z corners of the box
+                corners = [
+                    pos + rot @ (size_g * [sx, 0, sz])
+                    for sx, sz in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+                ]
+                ax.add_patch(
+                    Polygon([(c[0], c[2]) for c in corners], color="tab:orange")
+                )
+            elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                ends = [pos + rot @ [0, 0, s * size_g[1]] for s in (-1, 1)]
+                ax.plot([e[0] for e in ends], [e[2] for e in ends], color="0.2", lw=2)
+            elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+                ax.add_patch(Circle((pos[0], pos[2]), size_g[0], color="0.2"))
+        ax.set(
+            xlim=(gap / 2 - 0.45, gap / 2 + 0.45), ylim=(-0.12, 0.38), aspect="equal"
+        )
+        ax.axis("off")
+        fig.canvas.draw()
+        frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+        plt.close(fig)
+    return frames
+
+
 def plot_strobe(path, rows: dict[str, list], times: np.ndarray) -> None:
     """Fig. 6.5: one row of frames per motion."""
     import matplotlib.pyplot as plt
@@ -236,9 +294,10 @@ def plot_strobe(path, rows: dict[str, list], times: np.ndarray) -> None:
 
 
 def plot_fig6_4b(path, curves: dict[str, tuple], title: str = "") -> None:
-    """Fig. 6.4b: mean +- std of the noiseless cost against roll-outs (log x),
-    as the thesis draws it, and beside it median and quartiles (log y), which
-    single runs that land badly after an update do not dominate.
+    """Fig. 6.4b: the mean noiseless cost against roll-outs (log x) with the
+    band of the runs' range (lowest to highest run: a cost is >= 0, so the band
+    never goes below zero, where mean - std would), and beside it median and
+    quartiles (log y), which single runs that land badly do not dominate.
 
     ``curves[label] = (rollouts [U + 1], costs [R, U + 1])``.
     """
@@ -247,14 +306,13 @@ def plot_fig6_4b(path, curves: dict[str, tuple], title: str = "") -> None:
     fig, (ax, ax_q) = plt.subplots(1, 2, figsize=(11, 4))
     for label, (x, c) in curves.items():
         x, c = np.maximum(np.asarray(x, float), 1.0), np.asarray(c)
-        m, sd = c.mean(0), c.std(0)
-        (line,) = ax.plot(x, m, label=f"{label} ({len(c)} runs)")
-        ax.fill_between(x, m - sd, m + sd, alpha=0.15, color=line.get_color())
+        (line,) = ax.plot(x, c.mean(0), label=f"{label} ({len(c)} runs)")
+        ax.fill_between(x, c.min(0), c.max(0), alpha=0.15, color=line.get_color())
         q1, med, q3 = np.percentile(c, [25, 50, 75], axis=0)
         ax_q.plot(x, med, color=line.get_color(), label=label)
         ax_q.fill_between(x, q1, q3, alpha=0.2, color=line.get_color())
-    ax.set(xscale="log", xlabel="Number of roll-outs", ylabel="Cost")
-    ax.set_title("mean +- 1 std (as Fig. 6.4b)", fontsize=9)
+    ax.set(xscale="log", yscale="log", xlabel="Number of roll-outs", ylabel="Cost")
+    ax.set_title("mean, band: lowest to highest run (cf. Fig. 6.4b)", fontsize=9)
     ax_q.set(xscale="log", yscale="log", xlabel="Number of roll-outs")
     ax_q.set_title("median and quartiles", fontsize=9)
     for a in (ax, ax_q):
@@ -263,6 +321,216 @@ def plot_fig6_4b(path, curves: dict[str, tuple], title: str = "") -> None:
     if title:
         fig.suptitle(title)
     plots.save_figure(fig, path)
+
+
+# Issue 30's acceptance (the thesis's own criteria), stated before the runs
+ACCEPT_DROP = 0.60  # mean cost falls by >= 60 % within the 100 roll-outs
+ACCEPT_EARLY_UPDATES = 5  # the mean after 5 updates is within 1.5x of the final
+ACCEPT_EARLY_RATIO = 1.5
+ACCEPT_RUNS_AT_REST = 9  # whole body at rest beyond the gap in >= 9 of 10 runs
+THESIS_NOSE_GAIN = 0.15  # "about 15 cm" further: reported, no pass mark
+
+
+def acceptance(curves: np.ndarray, per_run: list[dict], demo: dict) -> dict:
+    """Issue 30's acceptance points of PI2's runs.
+
+    Args:
+        curves: ``[R, U + 1]`` noiseless cost after 0 .. U updates.
+        per_run: ``R`` dicts of :meth:`GapJumpTask.metrics` of the final theta.
+        demo: the demonstration's metrics.
+
+    Returns:
+        each point's number and ``pass``; "within 1.5x" is two-sided: the mean
+        after 5 updates lies in ``[final / 1.5, 1.5 final]``.
+    """
+    mean = np.asarray(curves, float).mean(0)
+    drop = float(1 - mean[-1] / mean[0])
+    early = float(mean[ACCEPT_EARLY_UPDATES] / mean[-1])
+    at_rest = int(sum(bool(m["whole_body_beyond_at_rest"]) for m in per_run))
+    gain = np.asarray([m["nose_progress"] for m in per_run]) - demo["nose_progress"]
+    return {
+        "runs": len(per_run),
+        "mean_cost_start": float(mean[0]),
+        "mean_cost_after_5": float(mean[ACCEPT_EARLY_UPDATES]),
+        "mean_cost_final": float(mean[-1]),
+        "median_cost_final": float(np.median(np.asarray(curves)[:, -1])),
+        "mean_cost_drop": drop,
+        "drop_pass": bool(drop >= ACCEPT_DROP),
+        "after_5_over_final": early,
+        "after_5_pass": bool(1 / ACCEPT_EARLY_RATIO <= early <= ACCEPT_EARLY_RATIO),
+        "runs_whole_body_beyond_at_rest": at_rest,
+        "runs_whole_body_beyond": int(
+            sum(bool(m["whole_body_beyond"]) for m in per_run)
+        ),
+        "at_rest_pass": bool(at_rest >= ACCEPT_RUNS_AT_REST),
+        "nose_gain_m": gain.tolist(),
+        "nose_gain_mean_m": float(gain.mean()),
+        "thesis_nose_gain_m": THESIS_NOSE_GAIN,
+        "runs_fell": int(sum(bool(m["fell"]) for m in per_run)),
+    }
+
+
+AGREE_LEVELS = (1e-9, 1e-6, 1e-3)  # m / rad: where native and MJX part
+
+
+def agreement(thetas: dict[str, np.ndarray], noisy: int = 3, seed: int = 0) -> list:
+    """Native against MJX over the whole jump, float64, same controls.
+
+    For each ``thetas[label]: [R, D, B]`` (plus the demonstration and
+    ``noisy`` demonstrations with N(0, 0.3^2) added to every weight): the
+    largest qpos difference over the first 0.3 s and over the whole jump, the
+    first time it exceeds each of :data:`AGREE_LEVELS`, the geoms in contact
+    (native) at the first of those times, and the final nose difference.
+    """
+    import jax
+    import mujoco
+
+    import envs
+    from envs import gap_jump
+
+    jax.config.update("jax_enable_x64", True)
+    cfg = compose("pi2")["task"]
+    tasks = {
+        b: envs.make_task("gap_jump", **{**cfg, "physics": b})
+        for b in ("native", "mjx")
+    }
+    nat = tasks["native"]
+    sims = {b: jax.jit(lambda th, t=t: t.simulate(th).qpos) for b, t in tasks.items()}
+    demo = np.asarray(nat.theta_demo)
+    rng = np.random.default_rng(seed)
+    cases = [("demonstration", demo)]
+    cases += [
+        (f"demo + N(0, 0.3^2) #{i}", demo + 0.3 * rng.normal(size=demo.shape))
+        for i in range(noisy)
+    ]
+    for label, th in thetas.items():
+        cases += [(f"{label} run {r}", np.asarray(t, float)) for r, t in enumerate(th)]
+    dt, half = nat.settings.dt, nat.geometry.body_size[0]
+    data = mujoco.MjData(nat.model)
+    rows = []
+    for label, th in cases:
+        q = {b: np.asarray(f(jnp.asarray(th, jnp.float64))) for b, f in sims.items()}
+        diff = np.max(np.abs(q["native"] - q["mjx"]), axis=1)  # [T]
+        first = {}
+        for level in AGREE_LEVELS:
+            hit = np.flatnonzero(diff > level)
+            first[f"{level:g}"] = float(hit[0] * dt) if hit.size else None
+        hit = np.flatnonzero(diff > AGREE_LEVELS[0])
+        contacts = contact_names(nat, data, q["native"][hit[0]]) if hit.size else []
+        nose = [float(gap_jump.nose_x(q[b][-1], half)) for b in ("native", "mjx")]
+        rows.append(
+            {
+                "case": label,
+                "max_diff_first_0.3s": float(diff[: int(round(0.3 / dt)) + 1].max()),
+                "max_diff": float(diff.max()),
+                "first_time_above": first,
+                "contacts_at_departure": contacts,
+                "final_nose_diff_m": abs(nose[0] - nose[1]),
+                "final_nose_native_m": nose[0],
+            }
+        )
+        print(f"agreement {label}: {rows[-1]}", flush=True)
+    return rows
+
+
+def diagnose(finals: np.ndarray, batches: int = 20, seed: int = 0, points: int = 41):
+    """Measurements behind the acceptance (diagnostics, nothing configured).
+
+    * ``first_batch``: ``batches`` x the configured PI2's first batch of
+      roll-outs around the demonstration (its ``ask`` on fresh keys): each
+      roll-out's cost and final nose position, the share cheaper than the
+      demonstration, and the effective sample size ``1 / sum P^2`` of eq.
+      6.27's weights of each batch's total costs (``h`` as configured).
+    * ``segments``: the final nose position and the cost along the straight
+      line from the demonstration's weights to each run's final ``finals[r]``
+      (``points`` steps): whether the landing moves smoothly or jumps.
+    """
+    import jax
+
+    import envs
+    from experiments.registry import get_algorithm
+    from pijax.task import noiseless_cost
+
+    cfg = compose("pi2")
+    task = envs.make_task("gap_jump", **cfg["task"])
+    learner, params = get_algorithm("pi2").build(cfg["algo"], task)
+    demo = jnp.asarray(task.theta_demo)
+    half = task.geometry.body_size[0]
+    demo_cost = float(noiseless_cost(task, demo))
+
+    def one(theta_t):  # [N, D, B] -> (total cost, final nose)
+        sim = task.simulate(theta_t)
+        q, phi = task.cost_terms(sim)
+        control = 0.5 * jnp.sum(task.control_weight * jnp.sum(theta_t**2, -1))
+        return jnp.sum(q) + phi + control, envs.gap_jump.nose_x(sim.qpos[-1], half)
+
+    batch_fn = jax.jit(jax.vmap(one))
+    costs, noses, ess = [], [], []
+    h = float(params.h)
+    for b in range(batches):
+        key = jax.random.PRNGKey(seed * 1000 + b)
+        state = learner.init(key, demo, params)
+        _, smp = learner.ask(state, params)
+        th = smp.theta_t if smp.theta_t is not None else smp.held.expand(smp.pattern)
+        c, x = (np.asarray(v, float) for v in batch_fn(th))
+        costs.append(c)
+        noses.append(x)
+        e = np.exp(-h * (c - c.min()) / max(c.max() - c.min(), 1e-300))
+        p = e / e.sum()
+        ess.append(float(1 / np.sum(p**2)))
+    costs, noses = np.concatenate(costs), np.concatenate(noses)
+    first = {
+        "rollouts": int(costs.size),
+        "demo_cost": demo_cost,
+        "cost_percentiles_10_50_90": np.percentile(costs, [10, 50, 90]).tolist(),
+        "cost_max": float(costs.max()),
+        "share_cheaper_than_demo": float(np.mean(costs < demo_cost)),
+        "nose_mean_m": float(noses.mean()),
+        "nose_std_m": float(noses.std()),
+        "goal_m": float(task.goal),
+        "ess_median": float(np.median(ess)),
+        "ess_of": len(costs) // batches,
+    }
+    print(f"diagnose first batch: {first}", flush=True)
+    seg_fn = jax.jit(
+        jax.vmap(lambda th: one(jnp.broadcast_to(th, (task.spec.n_steps,) + th.shape)))
+    )
+    alphas = np.linspace(0.0, 1.0, points)
+    segments = []
+    for r, fin in enumerate(np.asarray(finals)):
+        ths = (
+            demo[None]
+            + jnp.asarray(alphas)[:, None, None] * (jnp.asarray(fin) - demo)[None]
+        )
+        c, x = (np.asarray(v, float) for v in seg_fn(ths))
+        jumps = np.abs(np.diff(x))
+        segments.append(
+            {
+                "run": r,
+                "nose_m": x.tolist(),
+                "cost": c.tolist(),
+                "largest_nose_step_m": float(jumps.max()),
+                "at_alpha": float(alphas[int(np.argmax(jumps)) + 1]),
+            }
+        )
+        print(
+            f"diagnose segment run {r}: nose {x[0]:.4f} -> {x[-1]:.4f} m, "
+            f"largest step {jumps.max() * 100:.2f} cm at alpha "
+            f"{segments[-1]['at_alpha']:.3f}",
+            flush=True,
+        )
+    return {"first_batch": first, "alphas": alphas.tolist(), "segments": segments}
+
+
+def contact_names(task, data, qpos) -> list[str]:
+    """Geom pairs in contact (native MuJoCo) at ``qpos``."""
+    import mujoco
+
+    data.qpos[:] = qpos
+    mujoco.mj_forward(task.model, data)
+    n, m = data.ncon, task.model
+    pairs = zip(data.contact.geom1[:n], data.contact.geom2[:n], strict=True)
+    return sorted({f"{m.geom(a).name}-{m.geom(b).name}" for a, b in pairs})
 
 
 def summary_of(metrics_list: list[dict]) -> dict:
@@ -316,7 +584,31 @@ def main(argv=None) -> None:
     )
     p.add_argument("--study-decay", type=float, nargs="+", default=[1.0, 0.9])
     p.add_argument("--study-rollouts", type=int, default=TOTAL_ROLLOUTS)
+    p.add_argument(
+        "--agreement",
+        action="store_true",
+        help="only native against MJX over the whole jump (float64) for the "
+        "demonstration, noisy ones and the learned_theta.npz of --out: "
+        "agreement.json",
+    )
+    p.add_argument(
+        "--diagnose",
+        action="store_true",
+        help="only the diagnostics of PI2's first batch and of the line from the "
+        "demonstration to learned_theta.npz's runs: diagnose.json",
+    )
     a = p.parse_args(argv)
+    if a.diagnose:
+        out = pathlib.Path(a.out)
+        finals = np.load(out / "learned_theta.npz")["pi2"]
+        io.write_json(out / "diagnose.json", diagnose(finals))
+        return
+    if a.agreement:
+        out = pathlib.Path(a.out)
+        saved = np.load(out / "learned_theta.npz")
+        rows = agreement({k: saved[k] for k in saved.files})
+        io.write_json(out / "agreement.json", {"rows": rows})
+        return
     if a.runs < 1:
         raise SystemExit("gap_jump: error: --runs must be >= 1")
     if a.tune or a.study:
@@ -354,7 +646,8 @@ def main(argv=None) -> None:
     for label, algo, overrides in jobs:
         task, res, x, wall, cfg = learn(algo, a.runs, a.seed, overrides)
         curve = res.curve
-        final = summary_of([task.metrics(th) for th in res.theta])
+        per_run = [task.metrics(th) for th in res.theta]
+        final = summary_of(per_run)
         learned[label] = res.theta
         report[label] = {
             "config": cfg["algo"],
@@ -365,6 +658,7 @@ def main(argv=None) -> None:
             "nan_rollouts": int(res.final.nan_rollouts.sum()),
             "wall_time_s": wall,
             "final": final,
+            "per_run_metrics": per_run,
         }
         print(
             f"{label}: cost {curve[:, 0].mean():.0f} -> {curve[:, -1].mean():.0f} "
@@ -387,6 +681,11 @@ def main(argv=None) -> None:
         )
         c = r["learning_curve"]
         r["mean_cost_drop"] = float(1 - c[-1] / c[0])
+    if "pi2" in report:
+        r = report["pi2"]
+        r["acceptance"] = acceptance(r["curves"], r["per_run_metrics"], demo)
+        print(f"acceptance (issue 30), pi2: {r['acceptance']}")
+        np.savez(out / "learned_theta.npz", **{"pi2": learned["pi2"]})
 
     plot_fig6_4b(
         out / "fig6_4b_learning_curve.png",
@@ -401,16 +700,17 @@ def main(argv=None) -> None:
     times = np.linspace(0, task.settings.duration, a.frames)
     fb, fa = (jump_frames(task, q, a.frames) for q in (before, after))
     rendered = fb is not None
-    if rendered:
-        plot_strobe(
-            out / "fig6_5_strobe.png",
-            {"before\n(demonstration)": fb, f"after\n({best}, run 0)": fa},
-            times,
-        )
-        from experiments.plots_arms import write_animation
+    if not rendered:  # no OpenGL: the geometry drawn from native MuJoCo
+        fb, fa = (drawn_frames(task, q, a.frames) for q in (before, after))
+    plot_strobe(
+        out / "fig6_5_strobe.png",
+        {"before\n(demonstration)": fb, f"after\n({best}, run 0)": fa},
+        times,
+    )
+    from experiments.plots_arms import write_animation
 
-        gif = [np.concatenate([b, f], axis=0) for b, f in zip(fb, fa, strict=True)]
-        write_animation(out / "gap_jump_before_after.gif", gif, fps=3)
+    gif = [np.concatenate([b, f], axis=0) for b, f in zip(fb, fa, strict=True)]
+    write_animation(out / "gap_jump_before_after.gif", gif, fps=3)
     io.write_json(
         out / "metrics.json",
         io.with_provenance(

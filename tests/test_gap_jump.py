@@ -138,17 +138,15 @@ def test_rule_2_lab2010_constants_and_step_scaling():
 @pytest.fixture(scope="module")
 def shares():
     """Rule 3's shares on the whole demonstration, per a1 unit factor 10^-k."""
-    return {
-        k: gj.GapJumpTask(gj.GapJumpSettings(a1_unit=10.0**-k)).cost_breakdown(
-            gj.GapJumpTask().theta_demo
-        )
-        for k in (0, 3, 4)
-    }
+    tasks = {k: gj.GapJumpTask(gj.GapJumpSettings(a1_unit=10.0**-k)) for k in (0, 3, 4)}
+    out = {k: t.cost_breakdown(t.theta_demo) for k, t in tasks.items()}
+    return out, tasks[4]
 
 
 def test_rule_3_slightly_penalized_share(shares):
     """The committed a1_unit is the largest 10^-k that keeps forcing +
     parameter terms <= 20 % of the demonstration's cost; 10x larger breaks it."""
+    shares, task = shares
     k = -round(np.log10(gj.A1_UNIT))
     assert gj.GapJumpSettings().a1_unit == gj.A1_UNIT
     assert shares[k]["slight_share"] <= gj.SLIGHT_SHARE < shares[k - 1]["slight_share"]
@@ -164,7 +162,6 @@ def test_rule_3_slightly_penalized_share(shares):
     # the task's noiseless cost is the same sum
     from pijax.task import noiseless_cost
 
-    task = gj.GapJumpTask()
     assert float(noiseless_cost(task, jnp.asarray(task.theta_demo))) == pytest.approx(
         b["total"], rel=1e-9
     )

@@ -9,5 +9,6 @@
 rollouts: 5
 reuse: 5
 noise: 0.1
-# constant noise as tuned above (issue 29: not re-measured with annealing)
+# constant noise as tuned above (issue 29: not re-measured with annealing;
+# issue 30: not retuned under its constants, results/gap_jump/README.md)
 anneal: none
