@@ -247,3 +247,13 @@ def test_hold_extends_the_jump_and_the_dog_comes_to_rest():
     np.testing.assert_allclose(
         m["nose_settle"], m["nose_progress_at_rest"] - m["nose_progress"], atol=1e-9
     )
+    # task_metrics carries every cost term at the start and the end (issue 30)
+    terms = m["cost_terms"]
+    assert set(gj.COST_TERMS) <= set(terms["start"]) == set(terms["end"])
+    assert terms["end"]["total"] == pytest.approx(m["cost"], rel=1e-9)
+    assert terms["start"] == terms["end"]  # the demonstration is the start
+    moved = task.metrics(task.theta_demo * 1.01)["cost_terms"]
+    assert moved["start"] == terms["start"]
+    assert moved["end"]["parameter"] == pytest.approx(
+        1.01**2 * terms["start"]["parameter"], rel=1e-9
+    )
