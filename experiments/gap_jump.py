@@ -53,11 +53,23 @@ TOTAL_ROLLOUTS = 100  # thesis 6.4.4: 100 trials per run
 OVERRIDES = {"power": ["algo.rollouts=10"], "reinforce": ["algo.rollouts=10"]}
 
 
+# Issue 30's rules (the library's GapJumpSettings defaults), which this study
+# measures; the runner's task=gap_jump keeps issue 14's constants
+# (configs/task/gap_jump.yaml says why).
+RULES = [
+    "task.alpha_x=null",
+    "task.time_constant=null",
+    "task.goal_beyond=null",
+    "task.a1_unit=1e-4",
+]
+
+
 def compose(algo: str, overrides=()) -> dict:
-    """The runner's resolved config for ``task=gap_jump algo=<algo>``."""
+    """The runner's resolved config for ``task=gap_jump algo=<algo>`` under
+    issue 30's rules (:data:`RULES`)."""
     from experiments.repro import configs
 
-    return configs.composed(["task=gap_jump", f"algo={algo}", *overrides])
+    return configs.composed(["task=gap_jump", f"algo={algo}", *RULES, *overrides])
 
 
 def rollout_axis(learner, updates: int, reuse: int) -> np.ndarray:
