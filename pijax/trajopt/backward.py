@@ -65,17 +65,19 @@ UNROLL_ONE, UNROLL_BATCHED = 4, 1
 
 
 class BackwardResult(NamedTuple):
-    """Attributes:
-    k: feedforward ``[T, m]`` (thesis ``l_k = -H^-1 g``).
-    K: feedback gains ``[T, m, n]`` (thesis ``L_k = -H^-1 G``).
-    dV: expected-improvement coefficients ``[2]``: the cost changes by
-        ``alpha dV[0] + alpha^2 dV[1]`` for step size ``alpha``.
-    Vx: value gradients ``[T+1, n]``.
-    Vxx: value Hessians ``[T+1, n, n]`` (thesis ``S_k``).
-    free: unclamped control dims ``[T, m]``.
-    ok: every regularised ``Q_uu`` was positive definite.
-    Qu: control gradients of the Q-function ``[T, m]`` (at the nominal
-        trajectory: the gradient of the cost with respect to ``U``).
+    """The result of one backward pass.
+
+    Attributes:
+        k: feedforward ``[T, m]`` (thesis ``l_k = -H^-1 g``).
+        K: feedback gains ``[T, m, n]`` (thesis ``L_k = -H^-1 G``).
+        dV: expected-improvement coefficients ``[2]``: the cost changes by
+            ``alpha dV[0] + alpha^2 dV[1]`` for step size ``alpha``.
+        Vx: value gradients ``[T+1, n]``.
+        Vxx: value Hessians ``[T+1, n, n]`` (thesis ``S_k``).
+        free: unclamped control dims ``[T, m]``.
+        ok: every regularised ``Q_uu`` was positive definite.
+        Qu: control gradients of the Q-function ``[T, m]`` (at the nominal
+            trajectory: the gradient of the cost with respect to ``U``).
     """
 
     k: jax.Array

@@ -1,6 +1,6 @@
 """Optimal-control problems for the model-based solvers (thesis 2.3 and 8.2).
 
-One notation everywhere in :mod:`pijax.trajopt`:
+One notation everywhere in :mod:`pijax.trajopt`::
 
     dynamics(x, u, t, params) -> f: [n]      drift of dx = f dt + F dw (eq. 2.30),
                                              or x_next: [n] when ``discrete=True``
