@@ -51,7 +51,7 @@ myst_heading_anchors = 3
 # --- tutorials: jupytext scripts, executed at every build -------------------
 nb_custom_formats = {".py": ["jupytext.reads", {"fmt": "py:percent"}]}
 nb_execution_mode = "force"
-nb_execution_timeout = 600  # per notebook (seconds)
+nb_execution_timeout = 600  # seconds per cell (myst-nb); CI has its own limit
 nb_execution_raise_on_error = True  # an exception in a tutorial fails the build
 nb_execution_show_tb = True
 nb_merge_streams = True
