@@ -87,6 +87,7 @@ API_MODULES = [
     "pijax.trajopt.fddp",
     "pijax.trajopt.backward",
     "pijax.trajopt.boxqp",
+    "pijax.trajopt.linalg",
     "pijax.trajopt.derivatives",
     "pijax.trajopt.mpc",
     "pijax.pi_control",
