@@ -39,37 +39,75 @@ class AlgoEntry:
     run: Callable[[Any, Any], dict] | None = None
 
 
-def _given(cfg: dict, names: dict[str, str]) -> dict:
-    """``{field: cfg[key]}`` for the config keys present: an absent key takes
-    the library's own default (one source per default)."""
-    return {field: cfg[key] for key, field in names.items() if key in cfg}
+# --- the episodic learners: pijax.LEARNERS, built by pijax.make_learner --------
+
+# CLI key -> library name (the library's settings and params overrides keep
+# their own names otherwise)
+LEARNER_RENAMES = {"rollouts": "n_rollouts", "reuse": "n_reuse"}
+# the config's own keys: the name, and the tuned files' per-DOF tables that
+# their noise / lr / lam interpolate from
+CLI_ONLY_KEYS = ("name", "per_dof")
 
 
-def _pi2_settings(cfg: dict, task=None):
-    from pijax.pi2 import PI2Config, pi2_params
+def learner_settings(cfg: dict) -> tuple[str, dict, dict]:
+    """``(name, settings, overrides)`` of an ``algo`` config of a learner:
+    the fields of its config dataclass (``pijax.make_learner``) and the
+    arguments of its params builder (``pijax.default_params``). An absent key
+    takes the library's own default (one source per default); ``null`` for
+    ``upper_absolute`` means no bound."""
+    from pijax.learners import learner_entry
 
-    config = PI2Config(
-        **_given(
-            cfg,
-            {
-                "rollouts": "n_rollouts",
-                "reuse": "n_reuse",
-                "anneal": "anneal",
-                "noise_mode": "noise_mode",
-                "structured": "structured",
-            },
-        )
+    name = cfg["name"]
+    entry = learner_entry(name)
+    fields, args = entry.settings(), entry.overrides()
+    settings, overrides = {}, {}
+    for key, value in cfg.items():
+        if key in CLI_ONLY_KEYS:
+            continue
+        lib = LEARNER_RENAMES.get(key, key)
+        if lib == "upper_absolute" and value is None:
+            value = float("inf")
+        if lib not in fields and lib not in args:
+            raise ValueError(
+                f"unknown algo.{key} for {name}; valid: "
+                f"{', '.join(sorted(set(fields) | set(args)))}"
+            )
+        if lib in fields:
+            settings[lib] = value
+        if lib in args:
+            overrides[lib] = value
+    return name, settings, overrides
+
+
+def _validate_learner(cfg: dict) -> None:
+    """Check a learner's settings before the task exists (no JAX work)."""
+    from pijax.learners import learner_config, learner_entry
+
+    name, settings, overrides = learner_settings(cfg)
+    learner_config(name, **settings)
+    entry = learner_entry(name)
+    if entry.params_config:  # CMA-ES: its params need the task's dimension
+        from pijax.cmaes import check_noise
+
+        if "noise" in overrides:
+            check_noise(overrides["noise"])
+        return
+    entry.params(task=None, **overrides)
+
+
+def _build_learner(cfg: dict, task):
+    from pijax.learners import default_params, make_learner
+
+    name, settings, overrides = learner_settings(cfg)
+    return make_learner(name, task, **settings), default_params(name, task, **overrides)
+
+
+def _learner_entry(name: str) -> AlgoEntry:
+    from pijax.learners import LEARNERS
+
+    return AlgoEntry(
+        "policy_search", _build_learner, LEARNERS[name].doc, _validate_learner
     )
-    keys = ("h", "decay", "floor", "updates")
-    params = pi2_params(cfg["noise"], **_given(cfg, {k: k for k in keys}), task=task)
-    return config, params
-
-
-def _build_pi2(cfg: dict, task):
-    from pijax.pi2 import make_pi2
-
-    config, params = _pi2_settings(cfg, task)
-    return make_pi2(config, task), params
 
 
 def _build_trajopt(cfg: dict, task):
@@ -89,18 +127,6 @@ def _trajopt_entry(doc: str) -> AlgoEntry:
 
 
 ALGORITHMS: dict[str, AlgoEntry] = {
-    "pi2": AlgoEntry(
-        "policy_search",
-        _build_pi2,
-        "PI2, thesis Table 6.1, as the lab runs it (reuse, linear annealing)",
-        validate=_pi2_settings,
-    ),
-    "pi2_literal": AlgoEntry(
-        "policy_search",
-        _build_pi2,
-        "PI2, thesis Table 6.1 read literally (constant noise, no reuse)",
-        validate=_pi2_settings,
-    ),
     "ilqr": _trajopt_entry("iLQR, thesis Table 2.1 (first-order dynamics)"),
     "ilqg": _trajopt_entry("iLQG, thesis Table 8.1 / eqs 8.6-8.7"),
     "ddp": _trajopt_entry("DDP, thesis eq. 2.92"),
@@ -136,76 +162,6 @@ ALGORITHMS["mppi"] = AlgoEntry(
     run=_pi_control_module("run_mppi"),
 )
 
-# --- policy-gradient baselines (thesis chapter 5) and PoWER -----------------
-
-
-def _pg_settings(cfg: dict, task=None):
-    from pijax.policy_gradient import PGConfig, pg_params
-
-    keys = ("noise_mode", "optimizer", "per_block", "score", "cost_to_go")
-    config = PGConfig(
-        n_rollouts=int(cfg["rollouts"]), **_given(cfg, {k: k for k in keys})
-    )
-    params = pg_params(
-        cfg["noise"],
-        cfg["lr"],
-        **_given(cfg, {"decay": "decay"}),
-        algo=cfg["name"],
-        task=task,
-    )
-    return config, params
-
-
-def _pg_builder(module_name: str, make_name: str):
-    def build(cfg: dict, task):
-        import importlib
-
-        config, params = _pg_settings(cfg, task)
-        make = getattr(importlib.import_module(f"pijax.{module_name}"), make_name)
-        return make(config, task), params
-
-    return build
-
-
-def _power_settings(cfg: dict, task=None):
-    from pijax.power import PoWERConfig, power_params
-
-    config = PoWERConfig(
-        n_rollouts=int(cfg["rollouts"]),
-        **_given(cfg, {"n_best": "n_best", "noise_mode": "noise_mode"}),
-    )
-    decay = _given(cfg, {"decay": "decay"})
-    return config, power_params(cfg["noise"], cfg["lam"], **decay, task=task)
-
-
-def _build_power(cfg: dict, task):
-    from pijax.power import make_power
-
-    config, params = _power_settings(cfg, task)
-    return make_power(config, task), params
-
-
-def _pg_entry(module: str, doc: str) -> AlgoEntry:
-    return AlgoEntry(
-        "policy_search", _pg_builder(module, f"make_{module}"), doc, _pg_settings
-    )
-
-
-ALGORITHMS.update(
-    {
-        "fd": _pg_entry("fd", "finite-difference gradient by regression, 5.1"),
-        "reinforce": _pg_entry("reinforce", "episodic REINFORCE, opt. baseline, 5.2"),
-        "gpomdp": _pg_entry("gpomdp", "GPOMDP, time-dependent optimal baseline, 5.3"),
-        "enac": _pg_entry("enac", "episodic Natural Actor-Critic, eq. 5.16"),
-        "power": AlgoEntry(
-            "policy_search",
-            _build_power,
-            "PoWER (Kober & Peters), reward exp(-R / lambda)",
-            _power_settings,
-        ),
-    }
-)
-
 
 def register_algorithm(name: str, entry: AlgoEntry) -> None:
     ALGORITHMS[name] = entry
@@ -220,92 +176,17 @@ def get_algorithm(name: str) -> AlgoEntry:
     return ALGORITHMS[name]
 
 
-# --- beyond the thesis: PI2-CMA, PI^BB (Stulp & Sigaud), CMA-ES (evosax) ----
-
-
-def _covar_params(cfg: dict, task=None):
-    from pijax.pi2_cma import covar_params
-
-    return covar_params(
-        cfg["noise"],
-        cfg["h"],
-        cfg["covar_lr"],
-        cfg["lower_relative"],
-        cfg["lower_absolute"],
-        float("inf") if cfg["upper_absolute"] is None else cfg["upper_absolute"],
-        task=task,
-    )
-
-
-def _pi2_cma_settings(cfg: dict, task=None):
-    from pijax.pi2_cma import PI2CMAConfig
-
-    config = PI2CMAConfig(
-        n_rollouts=int(cfg["rollouts"]),
-        covar_update=str(cfg["covar_update"]),
-        covar_weights=str(cfg["covar_weights"]),
-    )
-    return config, _covar_params(cfg, task)
-
-
-def _build_pi2_cma(cfg: dict, task):
-    from pijax.pi2_cma import make_pi2_cma
-
-    config, params = _pi2_cma_settings(cfg, task)
-    return make_pi2_cma(config, task), params
-
-
-def _pibb_settings(cfg: dict, task=None):
-    from pijax.pibb import PIBBConfig
-
-    config = PIBBConfig(
-        n_rollouts=int(cfg["rollouts"]),
-        covar_update=str(cfg["covar_update"]),
-    )
-    return config, _covar_params(cfg, task)
-
-
-def _build_pibb(cfg: dict, task):
-    from pijax.pibb import make_pibb
-
-    config, params = _pibb_settings(cfg, task)
-    return make_pibb(config, task), params
-
-
-def _cmaes_settings(cfg: dict):
-    from pijax.cmaes import CMAESConfig, check_noise
-
-    check_noise(cfg["noise"])
-    return CMAESConfig(n_rollouts=int(cfg["rollouts"]))
-
-
-def _build_cmaes(cfg: dict, task):
-    from pijax.cmaes import cmaes_params, make_cmaes
-
-    config = _cmaes_settings(cfg)
-    params = cmaes_params(config, task, cfg["noise"], cfg["std_min"])
-    return make_cmaes(config, task), params
-
-
-ALGORITHMS.update(
-    {
-        "pi2_cma": AlgoEntry(
-            "policy_search",
-            _build_pi2_cma,
-            "PI2-CMA, PI2 with covariance adaptation (Stulp & Sigaud 2012)",
-            _pi2_cma_settings,
-        ),
-        "pibb": AlgoEntry(
-            "policy_search",
-            _build_pibb,
-            "PI^BB, black-box PI2 (Stulp & Sigaud 2012/2013)",
-            _pibb_settings,
-        ),
-        "cmaes": AlgoEntry(
-            "policy_search",
-            _build_cmaes,
-            "CMA-ES (Hansen), from evosax",
-            _cmaes_settings,
-        ),
-    }
+# Every learner of the library (pijax.LEARNERS) under the same name.
+LEARNER_NAMES = (
+    "pi2",
+    "pi2_literal",
+    "pi2_cma",
+    "pibb",
+    "cmaes",
+    "power",
+    "fd",
+    "reinforce",
+    "gpomdp",
+    "enac",
 )
+ALGORITHMS.update({name: _learner_entry(name) for name in LEARNER_NAMES})

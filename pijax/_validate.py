@@ -183,3 +183,41 @@ def cost_weights(control_weight, noise=(), **weights) -> None:
         finite(name, v, low=0)
     for name, v in dict(noise).items():
         finite(name, v)
+
+
+def concrete(*values) -> bool:
+    """Whether every value is a concrete number (not a JAX tracer).
+
+    Params builders check their values only when this holds, so that they can
+    be called inside ``jax.jit`` / ``jax.vmap`` (a sweep over a setting):
+    traced values are passed through unchecked.
+    """
+    import jax
+
+    leaves = jax.tree.leaves(values)
+    return not any(isinstance(v, jax.core.Tracer) for v in leaves)
+
+
+def _shape_text(shape) -> str:
+    return "a scalar (shape [])" if tuple(shape) == () else f"shape {list(shape)}"
+
+
+def shape(where: str, name: str, value, expected, meaning: str = "") -> None:
+    """Refuse ``value`` unless its shape is ``expected`` (works on tracers).
+
+    Args:
+        where: the function that checks (``"DMPTask"``, ``"pi2 init"``).
+        name: the argument; expected: the shape (a tuple).
+        meaning: what the axes are, e.g. ``"[D, B] = DOF x basis functions"``.
+
+    Raises:
+        ValueError: "``where``: ``name`` must have shape [...] (meaning), got
+            shape [...]".
+    """
+    actual = tuple(getattr(value, "shape", np.shape(value)))
+    if actual != tuple(expected):
+        note = f" ({meaning})" if meaning else ""
+        raise ValueError(
+            f"{where}: {name} must have shape {list(expected)}{note}, got "
+            f"{_shape_text(actual)}"
+        )

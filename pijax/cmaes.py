@@ -10,7 +10,8 @@ evosax's distribution mean.
 Random keys follow evosax's own loop: per update
 ``key, key_ask, key_tell = split(key, 3)``, then ``ask(key_ask, ...)`` and
 ``tell(key_tell, ...)``; so the same seed and settings give exactly evosax's
-numbers (``tests/test_cma_family.py`` checks this on a sphere). A per-block
+numbers (``tests/test_cma_family.py`` checks this on a sphere). evosax is
+imported on the first build, not with :mod:`pijax`. A per-block
 ``noise`` (the arms' DMP and gain blocks differ by 10x) becomes a coordinate
 scale: evosax searches ``x = theta / scale`` with one step size; a scalar
 noise leaves the coordinates untouched.
@@ -18,6 +19,9 @@ noise leaves the coordinates untouched.
 Example:
     >>> learner = make_cmaes(CMAESConfig(n_rollouts=15), task)
     >>> params = cmaes_params(CMAESConfig(n_rollouts=15), task, noise=0.1)
+
+evosax's weights depend on the population: params built for one
+``n_rollouts`` are refused by a learner of another at ``init``.
 """
 
 from __future__ import annotations
@@ -28,10 +32,9 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
-from evosax.algorithms import CMA_ES
 
 from pijax import _validate
-from pijax.learner import Batch, Learner, Samples
+from pijax.learner import Batch, Learner, Samples, build_learner
 from pijax.task import EpisodicTask
 
 
@@ -88,7 +91,9 @@ class CMAESInfo(NamedTuple):
     sigma: jax.Array
 
 
-def _strategy(config: CMAESConfig, n_dof: int, n_basis: int, dtype) -> CMA_ES:
+def _strategy(config: CMAESConfig, n_dof: int, n_basis: int, dtype):
+    from evosax.algorithms import CMA_ES  # imported here: evosax loads slowly
+
     return CMA_ES(
         population_size=config.n_rollouts,
         solution=jnp.zeros(n_dof * n_basis, dtype),
@@ -106,29 +111,32 @@ def check_noise(noise) -> np.ndarray:
 
 
 def cmaes_params(
-    config: CMAESConfig, task: EpisodicTask, noise, std_min: float = 1e-8
+    config: CMAESConfig, task: EpisodicTask, noise=0.1, std_min: float = 1e-8
 ) -> CMAESParams:
-    """evosax's default CMA-ES params for ``task``'s dimension.
+    """evosax's default CMA-ES params for ``task``'s dimension and
+    ``config``'s population.
 
     ``noise`` (scalar, ``[D]`` or ``[D, B]``) sets the initial step size
     ``std_init = max(noise)`` and the coordinate scale ``noise / max(noise)``.
     ``std_min`` floors the step size: with evosax's default 0 a converged
     run's step size underflows to 0 in float32 and ``(x - mean) / std``
     becomes 0/0 (measured: NaN after 735-839 updates on ``reach_1dof``).
+    Traced values (inside ``jit`` / ``vmap``) are not checked.
     """
-    if not (np.isfinite(std_min) and std_min >= 0):
-        raise ValueError(f"CMA-ES std_min must be finite and >= 0, got {std_min}")
     spec = task.spec
     dtype = jnp.asarray(task.activation).dtype
-    _validate.noise(noise, task, "CMA-ES noise")
-    arr = check_noise(noise)
+    if _validate.concrete(noise, std_min):
+        if not (np.isfinite(std_min) and std_min >= 0):
+            raise ValueError(f"CMA-ES std_min must be finite and >= 0, got {std_min}")
+        _validate.noise(noise, task, "CMA-ES noise")
+        check_noise(noise)
+    arr = jnp.asarray(noise, dtype)
     if arr.ndim == 1:
         arr = arr[:, None]
-    scale = np.broadcast_to(arr, (spec.n_dof, spec.n_basis)) / arr.max()
+    scale = jnp.broadcast_to(arr, (spec.n_dof, spec.n_basis)) / jnp.max(arr)
     es = _strategy(config, spec.n_dof, spec.n_basis, dtype).default_params
-    std = jnp.asarray(float(arr.max()))
-    es = es.replace(std_init=std, std_min=float(std_min))
-    return CMAESParams(es, jnp.asarray(scale, dtype))
+    es = es.replace(std_init=jnp.max(arr), std_min=jnp.asarray(std_min, dtype))
+    return CMAESParams(es, scale.astype(dtype))
 
 
 def make_cmaes(config: CMAESConfig, task: EpisodicTask) -> Learner:
@@ -140,6 +148,14 @@ def make_cmaes(config: CMAESConfig, task: EpisodicTask) -> Learner:
     es = _strategy(config, d, b, dtype)
 
     def init(key, theta0, params: CMAESParams) -> CMAESState:
+        _validate.shape(
+            "cmaes init",
+            "params.es.weights",
+            params.es.weights,
+            (K,),
+            "evosax's weights for the learner's population n_rollouts: build "
+            "the params with the same n_rollouts",
+        )
         theta0 = jnp.asarray(theta0, dtype)
         key, key_init = jax.random.split(key)
         mean = (theta0 / params.scale).reshape(-1)
@@ -171,4 +187,4 @@ def make_cmaes(config: CMAESConfig, task: EpisodicTask) -> Learner:
         new = state._replace(theta=theta, es=es_state)
         return new, CMAESInfo(sigma=jnp.asarray(es_state.std, dtype))
 
-    return Learner(name="cmaes", n_new_rollouts=K, init=init, ask=ask, tell=tell)
+    return build_learner("cmaes", K, task, init, ask, tell)  # fitness: totals

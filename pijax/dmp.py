@@ -114,6 +114,8 @@ class DMPConfig:
 
     @property
     def modified(self) -> bool:
+        """Whether the forcing uses Ijspeert 2013's modified transformation
+        system (``formulation="ijspeert2013"``)."""
         return self.formulation == "ijspeert2013"
 
 
@@ -321,10 +323,12 @@ class RhythmicDMPConfig:
 
     @property
     def n_steps(self) -> int:
+        """Number of integration steps ``N``."""
         return int(round(self.duration / self.dt))
 
     @property
     def tau(self) -> float:
+        """Time constant ``tau = period / (2 pi)`` of the phase oscillator."""
         return self.period / (2.0 * np.pi)
 
 

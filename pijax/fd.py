@@ -47,4 +47,4 @@ def fd_gradient(batch: Batch, ctx: EstimatorContext) -> jax.Array:
 
 def make_fd(config: PGConfig, task: EpisodicTask) -> Learner:
     """Finite-difference policy gradient for ``task`` (step through optax)."""
-    return make_gradient_learner("fd", fd_gradient, config, task)
+    return make_gradient_learner("fd", fd_gradient, config, task, totals="always")

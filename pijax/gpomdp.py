@@ -43,4 +43,7 @@ def gpomdp_gradient(batch: Batch, ctx: EstimatorContext) -> jax.Array:
 
 def make_gpomdp(config: PGConfig, task: EpisodicTask) -> Learner:
     """GPOMDP for ``task`` (gradient step through optax)."""
-    return make_gradient_learner("gpomdp", gpomdp_gradient, config, task)
+    # eq. 5.10's costs-to-go need the per-step costs: no tell_costs
+    return make_gradient_learner(
+        "gpomdp", gpomdp_gradient, config, task, totals="never"
+    )

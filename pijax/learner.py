@@ -14,6 +14,13 @@ rollouts, then ``tell`` (compute the new parameters from the batch). Rollouts
 whose cost is NaN or infinite (diverging physics) are flagged in
 ``Batch.valid``; every learner must give them zero weight, and the count is
 reported in :class:`StepInfo`.
+
+Costs measured outside JAX (on hardware, in another simulator) reach the
+learners that need only each rollout's total through :func:`tell_costs`::
+
+    state, samples = learner.ask(state, params)
+    costs = my_robot(samples.parameters())     # [K], NumPy, anywhere
+    state, extra = tell_costs(learner, state, samples, costs, params)
 """
 
 from __future__ import annotations
@@ -24,8 +31,10 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 
+from pijax import _validate
 from pijax.task import (
     EpisodicTask,
+    RolloutResult,
     batch_rollouts,
     batch_rollouts_forcing,
     constant_basis,
@@ -76,6 +85,19 @@ class Samples(NamedTuple):
     eps: jax.Array | None
     held: HeldNoise | None = None
     pattern: jax.Array | None = None
+
+    @property
+    def n_samples(self) -> int:
+        """``K``, the number of rollouts these samples describe."""
+        return (self.theta_t if self.held is None else self.held.z).shape[0]
+
+    def parameters(self) -> jax.Array:
+        """``theta_t: [K, N, D, B]``, the parameters each rollout runs with, on
+        either path (the fast path's held draws expanded): what a rollout
+        outside JAX (hardware) must execute."""
+        if self.held is None:
+            return self.theta_t
+        return self.held.expand(self.pattern)
 
 
 class Batch(NamedTuple):
@@ -132,6 +154,10 @@ class Learner(NamedTuple):
             the current parameters.
         ask: ``(state, params) -> (state, Samples)``.
         tell: ``(state, params, Batch) -> (state, extra_info)``.
+        tell_costs: ``(state, params, Samples, costs [K]) -> (state,
+            extra_info)``, the update from each rollout's measured cost
+            (:func:`tell_costs`); ``None`` for a learner that needs per-step
+            costs.
     """
 
     name: str
@@ -139,6 +165,47 @@ class Learner(NamedTuple):
     init: Callable
     ask: Callable
     tell: Callable
+    tell_costs: Callable | None = None
+
+
+def build_learner(
+    name: str,
+    n_new_rollouts: int,
+    task: EpisodicTask,
+    init: Callable,
+    ask: Callable,
+    tell: Callable,
+    from_totals: bool = True,
+) -> Learner:
+    """The :class:`Learner` record of a learner's pure functions.
+
+    Its ``init`` refuses a ``theta0`` whose shape is not the task's ``[D,
+    B]`` in one line; with ``from_totals`` its ``tell_costs`` runs ``tell`` on
+    :func:`costs_batch` (the learner needs only each rollout's total cost).
+    """
+    theta_shape = task.spec.theta_shape
+
+    def checked_init(key, theta0, params):
+        _validate.shape(
+            f"{name} init",
+            "theta0",
+            theta0,
+            theta_shape,
+            "the task's n_dof x n_basis",
+        )
+        return init(key, theta0, params)
+
+    def tell_costs(state, params, samples: Samples, costs):
+        return tell(state, params, costs_batch(task, samples, costs))
+
+    return Learner(
+        name=name,
+        n_new_rollouts=n_new_rollouts,
+        init=checked_init,
+        ask=ask,
+        tell=tell,
+        tell_costs=tell_costs if from_totals else None,
+    )
 
 
 def make_batch(task: EpisodicTask, samples: Samples, rollout_sharding=None) -> Batch:
@@ -167,12 +234,24 @@ def make_batch(task: EpisodicTask, samples: Samples, rollout_sharding=None) -> B
                 "has none (give theta_t and eps instead)"
             )
         forcing = shard(held_forcing(task.constant_basis, held.centre, held.z, pattern))
-        res = batch_rollouts_forcing(task, forcing)
+        return _batch(task, samples, batch_rollouts_forcing(task, forcing), forcing)
+    theta_t = shard(samples.theta_t)
+    res = batch_rollouts(task, theta_t)
+    return _batch(task, samples._replace(theta_t=theta_t), res)
+
+
+def _batch(task: EpisodicTask, samples: Samples, res: RolloutResult, forcing=None):
+    """The :class:`Batch` of ``samples`` with rollout results ``res``: the
+    control cost added, non-finite rollouts flagged and zeroed. ``forcing``:
+    the held samples' ``[K, N, D]`` forcing (computed when ``None``)."""
+    held, pattern = samples.held, samples.pattern
+    if held is not None:
+        if forcing is None:
+            forcing = held_forcing(task.constant_basis, held.centre, held.z, pattern)
         control = held_control_cost(held.centre, held.z, pattern, task.control_weight)
         theta_t = eps = None
     else:
-        theta_t, eps, forcing = shard(samples.theta_t), samples.eps, None
-        res = batch_rollouts(task, theta_t)
+        theta_t, eps, forcing = samples.theta_t, samples.eps, None
         control = jax.vmap(control_cost, in_axes=(0, None))(
             theta_t, task.control_weight
         )
@@ -201,6 +280,66 @@ def make_batch(task: EpisodicTask, samples: Samples, rollout_sharding=None) -> B
         held=held,
         forcing=clean(forcing),
     )
+
+
+def costs_batch(task: EpisodicTask, samples: Samples, costs) -> Batch:
+    """The :class:`Batch` of ``samples`` whose rollouts were run elsewhere.
+
+    ``costs: [K]`` is each rollout's state and terminal cost (``phi + sum_t
+    q_t``, what is measured on the system), charged at the final step: the
+    batch has ``q = 0`` and ``phi = costs``. The control cost ``1/2 sum_t
+    theta_t^T R theta_t`` is added from the task's ``control_weight`` as in
+    :func:`make_batch` (give the task ``control_weight`` zeros when ``costs``
+    already holds it); the basis is the task's constant one (``None`` if it
+    has none). A non-finite cost marks its rollout invalid.
+    """
+    k = samples.n_samples
+    _validate.shape("tell_costs", "costs", costs, (k,), "one per rollout")
+    costs = jnp.asarray(costs, jnp.asarray(task.activation).dtype)
+    basis = constant_basis(task)
+    if samples.held is not None:  # the fast path: no [K, N, D, B] tensors
+        n, basis = samples.pattern.shape[0], None
+    else:
+        n = samples.theta_t.shape[1]
+        if basis is not None:
+            basis = jnp.broadcast_to(basis, samples.theta_t.shape)
+    zeros = jnp.zeros((k, n), costs.dtype)
+    return _batch(task, samples, RolloutResult(q=zeros, phi=costs, basis=basis))
+
+
+def tell_costs(learner: Learner, state, samples: Samples, costs, params):
+    """An episodic update from plain per-rollout costs measured outside JAX.
+
+    For the learners that need only each rollout's total (PI^BB, CMA-ES,
+    PoWER, FD, REINFORCE, eNAC; PI2 and PI2-CMA as "PI2 on total cost": every
+    cost charged at the final step, on a task with a constant basis):
+    ``costs: [K]`` is the state and terminal cost of each of ``samples``'
+    rollouts (``phi + sum_t q_t``; NaN / inf marks a failed one); the learner
+    adds the control cost from the task's ``control_weight``
+    (:func:`costs_batch`). With the costs of the task's own rollouts this is
+    exactly :func:`update`'s ``tell`` for the learners that use totals only.
+
+    Args:
+        learner: from :func:`pijax.make_learner`; state, params: as for ``tell``.
+        samples: what ``learner.ask`` returned (``samples.parameters()``:
+            ``[K, N, D, B]`` the parameters each rollout ran with).
+        costs: ``[K]`` NumPy or JAX numbers.
+
+    Returns:
+        ``(state, extra_info)`` as ``learner.tell``.
+
+    Raises:
+        ValueError: the learner needs per-step costs (GPOMDP's costs-to-go) or
+            the task's basis, or ``costs`` is not ``[K]``.
+    """
+    if learner.tell_costs is None:
+        raise ValueError(
+            f"tell_costs: learner {learner.name!r} needs per-step costs (or a task "
+            "with a constant basis) and cannot learn from total costs; use "
+            "update() with the task's rollouts, or a learner that can: pi2, "
+            "pi2_literal, pi2_cma, pibb, cmaes, power, fd, reinforce, enac"
+        )
+    return learner.tell_costs(state, params, samples, costs)
 
 
 def update(learner: Learner, task: EpisodicTask, state, params, rollout_sharding=None):

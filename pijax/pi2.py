@@ -64,7 +64,7 @@ from pijax.exploration import (
     make_sampler,
     noise_pattern,
 )
-from pijax.learner import Batch, HeldNoise, Learner, Samples
+from pijax.learner import Batch, HeldNoise, Learner, Samples, build_learner
 from pijax.task import (
     EpisodicTask,
     constant_basis,
@@ -138,10 +138,20 @@ class PI2Params(NamedTuple):
 
 
 def pi2_params(
-    noise, h=10.0, decay=1.0, floor=0.1, updates=1000, task=None
+    noise=0.1, h=10.0, decay=1.0, floor=0.1, updates=1000, task=None
 ) -> PI2Params:
     """Build :class:`PI2Params`, refusing impossible values before any work
-    (``noise``'s shape against ``task``'s DOF and basis when given)."""
+    (``noise``'s shape against ``task``'s DOF and basis when given).
+
+    ``noise`` (the exploration std, in the units of ``theta``) is the one
+    setting to tune per task (the thesis did; ``configs/tuned/``). Values
+    that are JAX tracers (``jax.vmap(lambda n: pi2_params(n))(noises)``)
+    are not checked (:func:`pijax._validate.concrete`).
+    """
+    if not _validate.concrete(noise, h, decay, floor, updates):
+        return PI2Params(
+            *(jnp.asarray(v, float) for v in (noise, h, decay, floor, updates))
+        )
     _validate.noise(noise, task)
     for name, v in (("noise", noise), ("h", h), ("decay", decay)):
         arr = np.asarray(v, dtype=float)  # NumPy: validation compiles nothing
@@ -357,4 +367,6 @@ def make_pi2(config: PI2Config, task: EpisodicTask) -> Learner:
         )
         return new, PI2Info(dtheta=dtheta, sigma=jnp.mean(sigma(state, params)))
 
-    return Learner(name="pi2", n_new_rollouts=K, init=init, ask=ask, tell=tell)
+    # from totals: every cost at the final step, M_t from the constant basis
+    totals = constant_basis(task) is not None
+    return build_learner("pi2", K, task, init, ask, tell, from_totals=totals)

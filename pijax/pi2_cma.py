@@ -40,9 +40,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from pijax import _validate
-from pijax.learner import Batch, Learner, Samples
+from pijax.learner import Batch, Learner, Samples, build_learner
 from pijax.pi2 import path_costs, pi2_delta, pi2_weights
-from pijax.task import EpisodicTask
+from pijax.task import EpisodicTask, constant_basis
 
 COVAR_UPDATES = ("full", "diag", "none")
 COVAR_WEIGHTS = ("per_step", "total")
@@ -84,7 +84,8 @@ class CovarParams(NamedTuple):
     Attributes:
         noise: initial exploration std: scalar, ``[D]`` or ``[D, B]``.
         h: sensitivity of eq. 6.27 (thesis: 10).
-        lr: covariance learning rate (low-pass filter), in ``(0, 1]``.
+        lr: covariance learning rate (low-pass filter), in ``(0, 1]``
+            (:func:`covar_params`'s ``covar_lr``).
         lower_relative: eigenvalues ``>= lower_relative * largest`` (dmpbbo: 0.01).
         lower_absolute: eigenvalues ``>= lower_absolute`` (variance units).
         upper_absolute: eigenvalues ``<= upper_absolute`` (``inf``: no bound).
@@ -99,16 +100,28 @@ class CovarParams(NamedTuple):
 
 
 def covar_params(
-    noise,
+    noise=0.1,
     h=10.0,
-    lr=1.0,
+    covar_lr=1.0,
     lower_relative=0.01,
-    lower_absolute=0.0,
+    lower_absolute=1e-12,
     upper_absolute=float("inf"),
     task=None,
 ) -> CovarParams:
     """Build :class:`CovarParams`, refusing impossible values before any work
-    (``noise``'s shape against ``task``'s DOF and basis when given)."""
+    (``noise``'s shape against ``task``'s DOF and basis when given).
+
+    ``covar_lr`` is :attr:`CovarParams.lr`, the covariance learning rate
+    (named so that it cannot be mistaken for a gradient learner's ``lr`` when
+    learners are swapped by name). ``lower_absolute = 1e-12`` (std 1e-6)
+    stops a converged float32 run's covariance from shrinking into the
+    underflow range (module doc). Traced values (inside ``jit`` / ``vmap``)
+    are not checked.
+    """
+    lr = covar_lr
+    values = (noise, h, lr, lower_relative, lower_absolute, upper_absolute)
+    if not _validate.concrete(*values):
+        return CovarParams(*(jnp.asarray(v, float) for v in values))
     arr = _validate.noise(noise, task)
     for name, v in (("h", h), ("covar_lr", lr), ("lower_relative", lower_relative)):
         _validate.finite(name, v)
@@ -125,12 +138,7 @@ def covar_params(
             "need 0 <= lower_absolute < upper_absolute, got "
             f"{lower_absolute}, {upper_absolute}"
         )
-    return CovarParams(
-        *(
-            jnp.asarray(v, float)
-            for v in (noise, h, lr, lower_relative, lower_absolute, upper_absolute)
-        )
-    )
+    return CovarParams(*(jnp.asarray(v, float) for v in values))
 
 
 def initial_covariance(noise: jax.Array, n_dof: int, n_basis: int, dtype):
@@ -252,4 +260,5 @@ def make_pi2_cma(config: PI2CMAConfig, task: EpisodicTask) -> Learner:
         new = PI2CMAState(state.theta + dtheta, cov, state.key)  # eq. 6.26
         return new, PI2CMAInfo(dtheta=dtheta, sigma=mean_std(cov))
 
-    return Learner(name="pi2_cma", n_new_rollouts=K, init=init, ask=ask, tell=tell)
+    totals = constant_basis(task) is not None  # M_t needs the basis (PI2)
+    return build_learner("pi2_cma", K, task, init, ask, tell, from_totals=totals)

@@ -25,7 +25,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from pijax.learner import Batch, Learner, Samples
+from pijax.learner import Batch, Learner, Samples, build_learner
 from pijax.pi2 import pi2_weights
 from pijax.pi2_cma import (
     COVAR_UPDATES,
@@ -96,4 +96,4 @@ def make_pibb(config: PIBBConfig, task: EpisodicTask) -> Learner:
         new = PIBBState(state.theta + dtheta, cov, state.key)
         return new, PIBBInfo(dtheta=dtheta, sigma=mean_std(cov))
 
-    return Learner(name="pibb", n_new_rollouts=K, init=init, ask=ask, tell=tell)
+    return build_learner("pibb", K, task, init, ask, tell)  # totals only

@@ -66,6 +66,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import optax
 
 from pijax import _validate
@@ -78,7 +79,7 @@ from pijax.exploration import (
     most_active_mask,
     noise_pattern,
 )
-from pijax.learner import Batch, HeldNoise, Learner, Samples
+from pijax.learner import Batch, HeldNoise, Learner, Samples, build_learner
 from pijax.task import (
     EpisodicTask,
     constant_basis,
@@ -171,19 +172,27 @@ class PGParams(NamedTuple):
 
 
 def _check_positive(algo: str, name: str, value, allow_zero: bool = False):
-    arr = jnp.asarray(value, float)
-    bad = ~jnp.isfinite(arr) | ((arr < 0) if allow_zero else (arr <= 0))
-    if bool(jnp.any(bad)):
+    arr = np.asarray(value, float)  # NumPy: validation compiles nothing
+    bad = ~np.isfinite(arr) | ((arr < 0) if allow_zero else (arr <= 0))
+    if np.any(bad):
         rel = ">= 0" if allow_zero else "> 0"
         raise ValueError(f"{algo} {name} must be finite and {rel}, got {value}")
-    return arr
+    return jnp.asarray(value, float)
 
 
 def pg_params(
-    noise, lr, decay=1.0, algo: str = "policy gradient", task=None
+    noise=0.1, lr=1e-7, decay=1.0, algo: str = "policy gradient", task=None
 ) -> PGParams:
     """Build :class:`PGParams`, refusing impossible values before any work
-    (``noise``'s shape against ``task``'s DOF and basis when given)."""
+    (``noise``'s shape against ``task``'s DOF and basis when given).
+
+    ``noise`` and ``lr`` (SGD on the cost: in ``theta`` units per cost unit)
+    are to be tuned per task and learner, as the thesis did
+    (``configs/tuned/``); the defaults are the CLI's. Traced values (inside
+    ``jit`` / ``vmap``) are not checked.
+    """
+    if not _validate.concrete(noise, lr, decay):
+        return PGParams(*(jnp.asarray(v, float) for v in (noise, lr, decay)))
     _validate.noise(noise, task, f"{algo} noise")
     for name, v in (("learning rate", lr), ("decay", decay)):
         _validate.as_array(f"{algo} {name}", v)
@@ -437,7 +446,11 @@ Estimator = Callable[[Batch, EstimatorContext], jax.Array]
 
 
 def make_gradient_learner(
-    name: str, estimator: Estimator, config: PGConfig, task: EpisodicTask
+    name: str,
+    estimator: Estimator,
+    config: PGConfig,
+    task: EpisodicTask,
+    totals: str = "score",
 ) -> Learner:
     """A :class:`Learner` that descends ``estimator``'s gradient through optax.
 
@@ -447,6 +460,10 @@ def make_gradient_learner(
             expected cost (eNAC: the natural gradient).
         config: static settings.
         task: the task (shapes and activations are taken from it).
+        totals: whether the estimator can run on total costs only
+            (:func:`pijax.learner.tell_costs`): ``"always"`` (FD), ``"score"``
+            (when the score can be formed: ``score="parameter"`` or a task
+            with a constant basis) or ``"never"`` (per-step costs, GPOMDP).
     """
     activation = jnp.asarray(task.activation)
     shape = task.spec.theta_shape
@@ -508,4 +525,8 @@ def make_gradient_learner(
         )
         return new, PGInfo(grad=grad, sigma=jnp.mean(sig))
 
-    return Learner(name=name, n_new_rollouts=K, init=init, ask=ask, tell=tell)
+    from_totals = totals == "always" or (
+        totals == "score"
+        and (config.score == "parameter" or constant_basis(task) is not None)
+    )
+    return build_learner(name, K, task, init, ask, tell, from_totals)

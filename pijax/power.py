@@ -29,10 +29,11 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from pijax import _validate
 from pijax.exploration import NOISE_MODES, annealed_sigma, make_sampler
-from pijax.learner import Batch, Learner, Samples
+from pijax.learner import Batch, Learner, Samples, build_learner
 from pijax.policy_gradient import noise_onset, perturbation
 from pijax.task import EpisodicTask
 from pijax.weighting import exp_weights
@@ -80,15 +81,22 @@ class PoWERParams(NamedTuple):
     decay: jax.Array = jnp.asarray(1.0)
 
 
-def power_params(noise, lam, decay=1.0, task=None) -> PoWERParams:
+def power_params(noise=0.1, lam=1e4, decay=1.0, task=None) -> PoWERParams:
     """Build :class:`PoWERParams`, refusing impossible values before any work
-    (``noise``'s shape against ``task``'s DOF and basis when given)."""
+    (``noise``'s shape against ``task``'s DOF and basis when given).
+
+    ``lam`` is in cost units: tune it with ``noise`` per task (the thesis
+    did; ``configs/tuned/``). Traced values (inside ``jit`` / ``vmap``) are
+    not checked.
+    """
+    if not _validate.concrete(noise, lam, decay):
+        return PoWERParams(*(jnp.asarray(v, float) for v in (noise, lam, decay)))
     _validate.noise(noise, task, "PoWER noise")
     for name, v in (("lam", lam), ("decay", decay)):
         _validate.as_array(f"PoWER {name}", v)
     for name, v in (("noise", noise), ("lam", lam), ("decay", decay)):
-        arr = jnp.asarray(v, float)
-        if not bool(jnp.all(jnp.isfinite(arr))) or bool(jnp.any(arr <= 0)):
+        arr = np.asarray(v, float)  # NumPy: validation compiles nothing
+        if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
             raise ValueError(f"PoWER {name} must be finite and > 0, got {v}")
     if float(decay) > 1:
         raise ValueError(f"PoWER decay must be in (0, 1], got {decay}")
@@ -166,4 +174,4 @@ def make_power(config: PoWERConfig, task: EpisodicTask) -> Learner:
         )
         return new, PoWERInfo(dtheta=dtheta, best_cost=pool_cost[0])
 
-    return Learner(name="power", n_new_rollouts=K, init=init, ask=ask, tell=tell)
+    return build_learner("power", K, task, init, ask, tell)  # totals only

@@ -44,6 +44,7 @@ class TaskSpec:
 
     @property
     def theta_shape(self) -> tuple[int, int]:
+        """``(D, B)``, the shape of ``theta``."""
         return (self.n_dof, self.n_basis)
 
 
@@ -99,6 +100,43 @@ class ForcingTask(Protocol):
 
         Returns the same ``q`` and ``phi``; ``basis`` may be ``None``.
         """
+
+
+def check_task(task, where: str = "make_learner") -> None:
+    """Refuse, in one line, a task whose arrays do not fit its ``spec``.
+
+    Checks ``control_weight: [D]``, ``activation: [N, D, B]``,
+    ``constant_basis: [N, D, B]`` (if any) and, by tracing ``rollout`` once
+    with :func:`jax.eval_shape` (no compilation), that it returns ``q: [N]``,
+    ``phi: []`` and ``basis: [N, D, B]``. A :class:`pijax.DMPTask` has checked
+    its cost at construction; its rollout is not traced again.
+
+    Raises:
+        ValueError: "``where``: task.<name> must have shape [...], got ...".
+    """
+    from pijax import _validate
+
+    spec = getattr(task, "spec", None)
+    if not all(hasattr(spec, a) for a in ("n_steps", "n_dof", "n_basis")):
+        raise ValueError(
+            f"{where}: the task has no spec (a pijax.TaskSpec of n_steps, n_dof, "
+            f"n_basis, dt); got {type(task).__name__}"
+        )
+    n, d, b = spec.n_steps, spec.n_dof, spec.n_basis
+    what = "n_steps x n_dof x n_basis of task.spec"
+    _validate.shape(where, "task.control_weight", task.control_weight, (d,), "R_d")
+    _validate.shape(where, "task.activation", task.activation, (n, d, b), what)
+    basis = constant_basis(task)
+    if basis is not None:
+        _validate.shape(where, "task.constant_basis", basis, (n, d, b), what)
+    if getattr(task, "rollout_checked", False):
+        return
+    theta_t = jax.ShapeDtypeStruct((n, d, b), jnp.asarray(task.activation).dtype)
+    res = jax.eval_shape(task.rollout, theta_t)
+    _validate.shape(where, "task.rollout(theta_t).q", res.q, (n,), "one per step")
+    _validate.shape(where, "task.rollout(theta_t).phi", res.phi, (), "terminal")
+    if res.basis is not None:
+        _validate.shape(where, "task.rollout(theta_t).basis", res.basis, (n, d, b))
 
 
 def constant_basis(task) -> jax.Array | None:

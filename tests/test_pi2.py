@@ -282,9 +282,9 @@ def test_default_noise_annealing_is_the_labs_linear_schedule():
 
 
 def test_the_config_files_restate_no_pi2_default():
-    """configs/algo/_pi2.yaml is the library's defaults (experiments.schema);
-    pi2.yaml adds only what the library has no default for, pi2_literal.yaml
-    only the literal reading's three deviations."""
+    """configs/algo/_pi2.yaml is the library's defaults (experiments.schema,
+    the untuned noise included since issue 31); pi2.yaml adds nothing,
+    pi2_literal.yaml only the literal reading's three deviations."""
     from omegaconf import OmegaConf
 
     from experiments import schema
@@ -293,8 +293,8 @@ def test_the_config_files_restate_no_pi2_default():
     node = schema.node("pi2")
     assert node["rollouts"] == 10 and node["reuse"] == 5 and node["anneal"] == "linear"
     for name, own in (
-        ("pi2", {"noise"}),
-        ("pi2_literal", {"noise", "rollouts", "reuse", "anneal"}),
+        ("pi2", set()),
+        ("pi2_literal", {"rollouts", "reuse", "anneal"}),
     ):
         cfg = OmegaConf.to_container(OmegaConf.load(CONFIGS / "algo" / f"{name}.yaml"))
         assert cfg.pop("defaults") == ["_pi2", "_self_"] and cfg.pop("name") == name

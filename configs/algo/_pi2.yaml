@@ -8,6 +8,7 @@ reuse: 5
 anneal: "linear"
 noise_mode: "active_basis"
 structured: true
+noise: 0.1
 h: 10.0
 decay: 1.0
 floor: 0.1

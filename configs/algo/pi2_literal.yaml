@@ -9,4 +9,3 @@ name: pi2_literal
 rollouts: 15
 reuse: 0
 anneal: none
-noise: 0.1
