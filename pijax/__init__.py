@@ -9,7 +9,7 @@ Episodic learning (thesis ch. 5-6)::
 
     task = pijax.DMPTask(pijax.DMPConfig(n_dof=2), y0, goal, cost_fn, R)
     learner = pijax.make_learner("pi2", task)        # any name of LEARNERS
-    params = pijax.default_params("pi2", task, noise=0.5)
+    params = pijax.default_params("pi2", task, noise=sigma)  # theta's units
     state = learner.init(key, task.initial_theta(key), params)
     state, info = jax.jit(pijax.make_run(learner, task, 100))(state, params)
 
@@ -30,13 +30,13 @@ Episodic learning (thesis ch. 5-6)::
 * environment: ``check_mujoco_versions``, ``import_mjx``, ``provenance``.
 
 Records (NamedTuples: params, states, results) are importable from here but
-documented in their modules, out of this page: ``Learner``, ``PI2Params``, ``PI2State``,
-``PI2Info``, ``CovarParams``, ``PGParams``, ``PoWERParams``, ``Samples``,
-``Batch``, ``HeldNoise``, ``StepInfo``, ``RolloutResult``, ``RunResult``,
-``RunState``, ``SolverParams``, ``TrajOptResult``, ``PIControlParams``,
-``MPPIParams``, ``DMPTrajectory``, ``RhythmicTrajectory``; so are the learners'
-and controllers' config dataclasses (``PI2Config``, ``PGConfig``,
-``SolverConfig``, ...): ``pijax.RECORDS`` lists them all.
+documented in their modules, out of this page: ``Learner``, ``PI2Params``,
+``PI2State``, ``PI2Info``, ``CovarParams``, ``PGParams``, ``PoWERParams``,
+``Samples``, ``Batch``, ``HeldNoise``, ``StepInfo``, ``RolloutResult``,
+``RunResult``, ``RunState``, ``SolverParams``, ``TrajOptResult``,
+``PIControlParams``, ``MPPIParams``, ``DMPTrajectory``, ``RhythmicTrajectory``;
+so are the learners' and controllers' config dataclasses (``PI2Config``,
+``PGConfig``, ``SolverConfig``, ...): ``pijax.RECORDS`` lists them all.
 
 Importing pijax sets ``XLA_FLAGS=--xla_cpu_use_fusion_emitters=false`` unless
 the user set ``XLA_FLAGS`` (:mod:`pijax._xla`). It imports neither MJX

@@ -71,7 +71,9 @@ print(f"cost of the minimum-jerk motion: {J0:.3g}")
 #   size `J0` over one std. The plain gradient is then `J0 / noise`, so
 #   `lr = 0.1 mean(noise^2) / J0`; eNAC's direction is the natural gradient,
 #   `noise^2` times the plain one, so for eNAC `lr = 0.1 / J0`;
-# * `lam = 0.1 J0`.
+# * `lam = 0.1 J0`;
+# * and one run setting: PI2 anneals its noise over `updates`, the run's
+#   length.
 #
 # Everything else is the library's default.
 
@@ -80,7 +82,9 @@ jac = jax.jacobian(lambda th: task.trajectory(th).y[VIA_STEP])(theta0)  # [D, D,
 sensitivity = jnp.linalg.norm(jac[jnp.arange(2), jnp.arange(2)], axis=-1)  # [D]
 error = jnp.abs(task.trajectory(theta0).y[VIA_STEP] - VIA)
 NOISE = np.asarray(error / sensitivity)
+UPDATES = 60
 UNITS = {"noise": NOISE, "lr": 0.1 * np.mean(NOISE**2) / J0, "lam": 0.1 * J0}
+UNITS["updates"] = UPDATES
 print("noise per DOF:", NOISE.round(1), " lr:", f"{UNITS['lr']:.3g}")
 
 
@@ -98,7 +102,6 @@ def params_for(name):
 # compiles the whole run once.
 
 # %%
-UPDATES = 60
 key = jax.random.PRNGKey(0)
 
 
@@ -112,7 +115,9 @@ def learn(name):
     return rollouts, np.asarray(info.eval_cost), state.theta
 
 
+start = time.perf_counter()
 curves = {"pi2": learn("pi2")}
+took = {"pi2": time.perf_counter() - start}
 x, y, theta_pi2 = curves["pi2"]
 print(f"pi2: cost {J0:.3g} -> {y[-1]:.3g} after {x[-1]} rollouts")
 
@@ -126,11 +131,12 @@ print(f"pi2: cost {J0:.3g} -> {y[-1]:.3g} after {x[-1]} rollouts")
 
 # %%
 for name in pijax.LEARNERS:
-    start = time.perf_counter()
     if name not in curves:
+        start = time.perf_counter()
         curves[name] = learn(name)
-    final, took = curves[name][1][-1], time.perf_counter() - start
-    print(f"{name:12s} {J0:9.3g} -> {final:9.3g}  ({took:.1f} s with compilation)")
+        took[name] = time.perf_counter() - start
+    final = curves[name][1][-1]
+    print(f"{name:12s} {J0:9.3g} -> {final:9.3g}  ({took[name]:.1f} s, compiling)")
 
 # %%
 fig, ax = plt.subplots(figsize=(7, 4.5))
