@@ -127,8 +127,10 @@ LEARNERS: dict[str, LearnerEntry] = {
         "PoWER (Kober & Peters), reward exp(-R / lambda)",
     ),
     "fd": _pg(fd.make_fd, "finite-difference gradient by regression, 5.1"),
-    "reinforce": _pg(reinforce.make_reinforce, "episodic REINFORCE, 5.2"),
-    "gpomdp": _pg(gpomdp.make_gpomdp, "GPOMDP, time-dependent baseline, 5.3"),
+    "reinforce": _pg(
+        reinforce.make_reinforce, "episodic REINFORCE, opt. baseline, 5.2"
+    ),
+    "gpomdp": _pg(gpomdp.make_gpomdp, "GPOMDP, time-dependent optimal baseline, 5.3"),
     "enac": _pg(enac.make_enac, "episodic Natural Actor-Critic, eq. 5.16"),
 }
 
