@@ -148,7 +148,7 @@ def _public_objects():
 
 # pijax/trajopt/ is another helper's module in issue 31: these two properties
 # get their docstrings there (at merge), then leave this set empty.
-TRAJOPT_PENDING = {"Problem.bounded", "SolverConfig.expansion"}
+TRAJOPT_PENDING: set[str] = set()
 
 
 def test_every_public_name_and_method_has_a_docstring():

@@ -78,6 +78,7 @@ class Problem:
 
     @property
     def bounded(self) -> bool:
+        """Whether the controls have box bounds (``lower``/``upper`` given)."""
         return self.lower is not None
 
     def bounds(self, dtype) -> tuple[jax.Array, jax.Array]:

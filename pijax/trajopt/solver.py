@@ -232,6 +232,8 @@ class SolverConfig:
 
     @property
     def expansion(self) -> Expansion:
+        """The variant's :class:`Expansion`: which derivative orders of the
+        dynamics and of the noise its backward pass uses (``VARIANTS``)."""
         return VARIANTS[self.variant]
 
     def for_problem(self, problem: Problem) -> SolverConfig:
