@@ -123,17 +123,18 @@ TASKS: dict[str, TaskEntry] = {
 }
 
 
-def _trajopt(factory_name: str):
+def _trajopt(factory_name: str, module: str = "trajopt_tasks"):
+    def factory():
+        import importlib
+
+        return getattr(importlib.import_module(f"envs.{module}"), factory_name)
+
     def make(**kw):
         quiet_mujoco()
-        from envs import trajopt_tasks
-
-        return getattr(trajopt_tasks, factory_name)(**kw)
+        return factory()(**kw)
 
     def keys():
-        from envs import trajopt_tasks
-
-        return _signature_keys(getattr(trajopt_tasks, factory_name))
+        return _signature_keys(factory())
 
     return make, keys
 
@@ -152,6 +153,26 @@ TASKS.update(
             _trajopt("cart_double_pendulum"), "cart-double-pendulum balance (RK4)"
         ),
     }
+)
+
+
+_make_mjcf_dmp = _trajopt("mjcf_dmp_task", "mjcf_task")[0]
+
+
+def _mjcf_dmp_keys():
+    from envs import mjcf_task
+
+    return mjcf_task.mjcf_dmp_keys()
+
+
+TASKS["mjcf"] = _trajopt_entry(
+    _trajopt("mjcf_task", "mjcf_task"), "your own MJCF model (task.model), targets"
+)
+TASKS["mjcf_dmp"] = TaskEntry(
+    "episodic",
+    _make_mjcf_dmp,
+    "your own MJCF model, one DMP per actuator (PI2 and co.)",
+    _mjcf_dmp_keys,
 )
 
 

@@ -19,7 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from pijax import _validate
-from pijax.trajopt.problem import NativeModel, Problem
+from pijax.trajopt.problem import Problem
 
 ASSETS = pathlib.Path(__file__).parent / "assets"
 
@@ -94,30 +94,11 @@ def load_model(name: str):
 
 
 def mjx_dynamics(mj_model):
-    """One ``mjx.step`` as discrete dynamics ``x_next = step(x, u)``.
+    """One ``mjx.step`` as discrete dynamics ``x_next = step(x, u)`` on
+    ``x = [qpos, qvel, act]`` (:func:`pijax.mjcf.dynamics`; ``nq == nv``)."""
+    from pijax import mjcf
 
-    The state is ``x = [qpos, qvel, act]``; ``nq == nv`` is required (hinge and
-    slide joints) so that ``mjd_transitionFD`` uses the same coordinates.
-    """
-    from mujoco import mjx
-
-    if mj_model.nq != mj_model.nv:
-        raise ValueError("mjx_dynamics needs nq == nv (no free or ball joints)")
-    mx = mjx.put_model(mj_model)
-    nq, nv = mj_model.nq, mj_model.nv
-
-    def dynamics(x, u, t, params):
-        d = mjx.make_data(mx)
-        d = d.replace(
-            qpos=x[:nq].astype(d.qpos.dtype),
-            qvel=x[nq : nq + nv].astype(d.qvel.dtype),
-            act=x[nq + nv :].astype(d.act.dtype),
-            ctrl=u.astype(d.ctrl.dtype),
-        )
-        d = mjx.step(mx, d)
-        return jnp.concatenate([d.qpos, d.qvel, d.act]).astype(x.dtype)
-
-    return dynamics
+    return mjcf.dynamics(mj_model)
 
 
 def _bounds(mj_model):
@@ -143,22 +124,20 @@ def mjx_problem(
 ) -> Problem:
     """A discrete :class:`Problem` stepping ``mj_model`` (one ``mjx.step`` unless
     ``dynamics`` is given), state ``[qpos, qvel, act]``, controls ``ctrl``, step
-    ``opt.timestep``, box bounds from ``ctrlrange`` unless ``bounds`` is given,
-    and the native model for ``native_fd`` linearisation when ``native``."""
-    lower, upper = _bounds(mj_model) if bounds is None else bounds
-    return Problem(
-        dynamics=mjx_dynamics(mj_model) if dynamics is None else dynamics,
-        cost=cost,
-        terminal_cost=terminal_cost,
-        n_state=mj_model.nq + mj_model.nv + mj_model.na,
-        n_control=mj_model.nu,
-        horizon=int(horizon),
-        dt=float(mj_model.opt.timestep),
+    ``opt.timestep``, box bounds from ``ctrlrange`` unless ``bounds`` is given
+    (also where :func:`load_model` switched the clamping off), and the native
+    model for ``native_fd`` linearisation when ``native``:
+    :func:`pijax.mjcf.problem`."""
+    from pijax import mjcf
+
+    return mjcf.problem(
+        mj_model,
+        horizon,
+        cost=(cost, terminal_cost),
         noise=noise,
-        discrete=True,
-        lower=lower,
-        upper=upper,
-        native=NativeModel(mj_model) if native else None,
+        dynamics_fn=dynamics,
+        native=native,
+        bounds=_bounds(mj_model) if bounds is None else bounds,
     )
 
 

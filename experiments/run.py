@@ -61,6 +61,9 @@ _PER_BLOCK = {"algo.noise"}
 _ALSO_LIST = {"task.moment_arms"}
 _UNCHECKED = {"algo.per_dof"}  # a tuned file's table by task.dof
 _UNCHECKED |= {"compile_cache"}  # issue 34: auto, a folder or null (pijax._xla)
+# issue 31: task=mjcf's {name: target} mappings (default null), checked by
+# pijax.mjcf.cost (unknown names listed, sizes, finite values)
+_UNCHECKED |= {f"task.{k}_targets" for k in ("site", "body", "joint")}
 # Optional settings (default null) that are scalars when given.
 _NULLABLE_NUMBER = {
     "task.duration",
@@ -73,6 +76,8 @@ _NULLABLE_OPTION = {
     "task.formulation": str,
     "task.weight_norm": str,
     "task.control_dt": bool,
+    "task.model": str,  # task=mjcf: null (the packaged arm) or a path
+    "task.integrator": str,
 }
 
 # Root keys that are not in config.yaml and are checked by the feature that

@@ -47,7 +47,10 @@ PAIRS = [
 ]
 # pi_control's pre-flight checks eq. 4.58 by differentiating the finger's MJX
 # model op by op (13-16 s a task, the same in the CLI): left to the full check.
+# The same for task=mjcf's default arm (73 s under load: the MJX step and the
+# kinematics of its site cost, op by op).
 SLOW_PREFLIGHT = {("finger_flex", "pi_control"), ("finger_tap", "pi_control")}
+SLOW_PREFLIGHT.add(("mjcf", "pi_control"))
 # Pairs the runner refuses in pre-flight (exit 2, one line), by design:
 # path-integral control needs control-affine dynamics (eq. 4.2), which an RK4
 # step is not.

@@ -238,6 +238,19 @@ class SolverConfig:
         """This config with ``derivatives`` / ``box`` left ``"auto"`` resolved
         for ``problem`` (see the attributes); explicit values are kept."""
         derivatives, box = self.derivatives, self.box
+        if derivatives in (
+            "native_fd",
+            "native_fd2",
+        ):  # refused here, not in a callback
+            if problem.native is None:
+                raise ValueError(f"derivatives={derivatives!r} needs a problem with a "
+                                 "native MuJoCo model (Problem.native)")  # fmt: skip
+            if not _native_fd_supports(problem):
+                raise ValueError(
+                    f"derivatives={derivatives!r}: mjd_transitionFD does not support "
+                    "the model's RK4 integrator; use derivatives='mjx_autodiff' or "
+                    "another integrator (pijax.mjcf.load(..., integrator='euler'))"
+                )
         if derivatives == AUTO:
             second = self.expansion.dynamics_order > 1
             if problem.native is None:
