@@ -117,7 +117,9 @@ def load(model, *, integrator: str | None = None) -> mujoco.MjModel:
         ValueError: one line naming the problem and the fix: a bad path, an
             MJCF MuJoCo cannot compile, no actuators, free / ball joints
             (``nq != nv``), some actuators with a ``ctrlrange`` and others
-            without, an integrator or a feature MJX does not implement.
+            without, an integrator MJX does not implement (another feature
+            MJX lacks is refused where the model is put on the device:
+            :func:`problem`, :func:`cost`, :func:`dynamics`).
     """
     if isinstance(model, mujoco.MjModel):
         m = copy.copy(model)

@@ -117,12 +117,14 @@ print("hand at rest:", np.asarray(mjcf.site_pos(model, d, "hand")))
 # %% [markdown]
 # ## iLQG
 #
-# iLQG (thesis Table 8.1) needs a noise model `F(x, u)`: here each motor's
-# torque is perturbed in proportion to itself (standard deviation 20 % of the
-# torque, a signal-dependent noise), which enters the joint velocities through
-# the inverse inertia. With state-independent additive noise iLQG's controls
-# would equal iLQR's (certainty equivalence); with this noise iLQG prefers
-# smaller torques.
+# iLQG (thesis Table 8.1) takes a noise model `F(x, u)`: here a torque noise
+# of 0.05 N m standard deviation on each motor, entering the joint velocities
+# through the inverse inertia at rest (a sketch: held fixed). Noise that does
+# not depend on the controls leaves iLQG's controls equal to iLQR's
+# (certainty equivalence); `noise(x, u, ...)` proportional to `u` would make
+# iLQG prefer smaller torques (on this light arm 20 % of the torque is a
+# velocity noise of tens of rad/s per sqrt(s), and iLQG then trades the target
+# for quiet torques).
 
 # %%
 T = 80  # 0.8 s
@@ -139,7 +141,7 @@ M_inv = jnp.asarray(np.linalg.inv(M))
 
 def noise(x, u, t, p):
     """F: [n, nu]; dw has covariance I dt (pijax.trajopt.problem)."""
-    return jnp.concatenate([jnp.zeros((nq, model.nu)), 0.2 * M_inv @ jnp.diag(u)])
+    return jnp.concatenate([jnp.zeros((nq, model.nu)), 0.05 * M_inv])
 
 
 problem = mjcf.problem(model, T, cost=cost, noise=noise)

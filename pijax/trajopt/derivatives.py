@@ -261,6 +261,16 @@ _PROVIDER_FNS = {
 }
 
 
+def native_fd_supports(problem: Problem) -> bool:
+    """Whether ``mjd_transitionFD`` takes the problem's native model: it refuses
+    the RK4 integrator (a ``FatalError`` inside the host callback; MuJoCo 4.2
+    checked: Euler, implicit and implicitfast pass)."""
+    import mujoco
+
+    integrator = int(problem.native.model.opt.integrator)
+    return integrator != int(mujoco.mjtIntegrator.mjINT_RK4)
+
+
 def check_provider(problem: Problem, provider: str, expansion: Expansion) -> None:
     """Raise ``ValueError`` if ``provider`` cannot serve ``problem`` / ``expansion``."""
     if provider not in _PROVIDER_FNS:
@@ -280,6 +290,13 @@ def check_provider(problem: Problem, provider: str, expansion: Expansion) -> Non
             )
     if provider == "native_fd2" and problem.native is None:
         raise ValueError("derivatives='native_fd2' needs a problem with a native model")
+    native = provider in ("native_fd", "native_fd2") and problem.native is not None
+    if native and not native_fd_supports(problem):
+        raise ValueError(
+            f"derivatives={provider!r}: mjd_transitionFD does not support the "
+            "model's RK4 integrator; use derivatives='mjx_autodiff' or another "
+            "integrator (pijax.mjcf.load(..., integrator='euler'))"
+        )
     if expansion.noise_order > 0 and problem.noise is None:
         return  # noise terms vanish; allowed (the variant reduces to its parent)
 

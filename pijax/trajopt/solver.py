@@ -84,6 +84,7 @@ from pijax.trajopt.derivatives import (
     check_provider,
     expand_steps,
     linearize,
+    native_fd_supports,
     step_terms,
     stepwise,
 )
@@ -131,15 +132,6 @@ def _check_int(name: str, value, low: int, optional: bool = False) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
         either = "null or " if optional else ""
         raise ValueError(f"{name} must be {either}an integer >= {low} (got {value!r})")
-
-
-def _native_fd_supports(problem: Problem) -> bool:
-    """Whether ``mjd_transitionFD`` takes the problem's native model (it refuses
-    the RK4 integrator)."""
-    import mujoco
-
-    integrator = int(problem.native.model.opt.integrator)
-    return integrator != int(mujoco.mjtIntegrator.mjINT_RK4)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -238,24 +230,11 @@ class SolverConfig:
         """This config with ``derivatives`` / ``box`` left ``"auto"`` resolved
         for ``problem`` (see the attributes); explicit values are kept."""
         derivatives, box = self.derivatives, self.box
-        if derivatives in (
-            "native_fd",
-            "native_fd2",
-        ):  # refused here, not in a callback
-            if problem.native is None:
-                raise ValueError(f"derivatives={derivatives!r} needs a problem with a "
-                                 "native MuJoCo model (Problem.native)")  # fmt: skip
-            if not _native_fd_supports(problem):
-                raise ValueError(
-                    f"derivatives={derivatives!r}: mjd_transitionFD does not support "
-                    "the model's RK4 integrator; use derivatives='mjx_autodiff' or "
-                    "another integrator (pijax.mjcf.load(..., integrator='euler'))"
-                )
         if derivatives == AUTO:
             second = self.expansion.dynamics_order > 1
             if problem.native is None:
                 derivatives = "autodiff"
-            elif jax.default_backend() == "cpu" and _native_fd_supports(problem):
+            elif jax.default_backend() == "cpu" and native_fd_supports(problem):
                 derivatives = "native_fd2" if second else "native_fd"  # on the host
             else:  # an accelerator: differentiate the MJX step where it runs
                 derivatives = "mjx_autodiff"
