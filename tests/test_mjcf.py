@@ -394,3 +394,19 @@ def test_pi2_on_a_dmp_over_the_actuators_learns():
     )
     curve = res.curve[0]  # noiseless cost of the initial and each update's theta
     assert np.all(np.isfinite(curve)) and curve[-1] < 0.99 * curve[0], curve
+
+
+def test_dmp_outputs_map_onto_the_control_range(arm):
+    y = jnp.array([[-1.0, 1.0], [0.0, 0.5], [-3.0, 2.0]])
+    np.testing.assert_allclose(
+        mjcf.controls_of(arm, y), [[-5.0, 5.0], [0.0, 2.5], [-5.0, 5.0]]
+    )
+    free = mujoco.MjModel.from_xml_path(str(ARM))
+    free.actuator_ctrllimited[:] = 0
+    assert mjcf.control_bounds(free) is None
+    np.testing.assert_array_equal(mjcf.controls_of(free, y), y)
+    with pytest.raises(ValueError, match="qpos0 must be 2 finite numbers"):
+        mjcf.initial_state(arm, qpos=[0.0])
+    np.testing.assert_array_equal(
+        mjcf.initial_state(arm, qvel=[1.0, 2.0]), [0, 0, 1, 2]
+    )
