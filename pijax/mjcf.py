@@ -62,6 +62,38 @@ import numpy as np
 from pijax import _validate
 from pijax.trajopt.problem import NativeModel, Problem
 
+__all__ = [
+    "DERIVATIVES",
+    "INTEGRATORS",
+    "NATIVE_FD_REFUSED",
+    "NATIVE_PROVIDERS",
+    "Cost",
+    "DMPSettings",
+    "body_pos",
+    "body_xmat",
+    "check",
+    "check_derivatives",
+    "control_bounds",
+    "controls_of",
+    "cost",
+    "dmp_task",
+    "dynamics",
+    "initial_state",
+    "integrator_name",
+    "kinematics",
+    "load",
+    "model_path",
+    "n_state",
+    "names",
+    "native_rollout",
+    "object_id",
+    "problem",
+    "site_pos",
+    "site_xmat",
+    "target_errors",
+    "unclamped",
+]
+
 # The integrators mjx.step implements, by the names used in settings.
 INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
