@@ -173,9 +173,9 @@ print("max |native - solver| state difference:", np.max(np.abs(replay - res.X)))
 # weights them by their cost; MPC re-solves iLQG a few iterations per step.
 
 # %%
-H, STEPS = 25, T
+H, STEPS = 30, T
 short = mjcf.problem(model, H, cost=cost, noise=noise)
-planner = mppi.make_mppi(mppi.MPPIConfig(n_samples=64, knot_spacing=5), short)
+planner = mppi.make_mppi(mppi.MPPIConfig(n_samples=128, knot_spacing=5), short)
 mppi_res = planner.mpc(
     jax.random.PRNGKey(0),
     jnp.asarray(x0),
