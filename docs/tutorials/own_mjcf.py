@@ -34,14 +34,11 @@ import time
 
 import jax
 import jax.numpy as jnp
-import matplotlib
+import matplotlib.pyplot as plt
+import mujoco
+import numpy as np
 
-matplotlib.use("Agg")  # a file, also without a display
-import matplotlib.pyplot as plt  # noqa: E402
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-
-from pijax import mjcf, mppi, trajopt  # noqa: E402
+from pijax import mjcf, mppi, trajopt
 
 jax.config.update("jax_enable_x64", True)  # the solvers' tolerances are float64's
 t_start = time.perf_counter()
@@ -228,5 +225,5 @@ bx.axhline(-4, color="r", ls=":", lw=0.8)
 bx.set(xlabel="time [s]", ylabel="torque [N m] (dashed: elbow)", title="controls")
 bx.legend(fontsize=8)
 fig.tight_layout()
-fig.savefig("own_mjcf.png", dpi=100)
-print(f"wrote own_mjcf.png; {time.perf_counter() - t_start:.0f} s in all")
+print(f"{time.perf_counter() - t_start:.0f} s in all")
+plt.show()  # inline in the docs; no window (and no file) without a display
