@@ -268,3 +268,13 @@ RECORDS = (
     "MPPIConfig",
     "MujocoVersionError",
 )
+
+
+def __getattr__(name: str):
+    """``pijax.mjcf`` on first use: importing it loads MuJoCo's model
+    compiler, which ``import pijax`` alone does not need."""
+    if name == "mjcf":
+        import importlib
+
+        return importlib.import_module("pijax.mjcf")
+    raise AttributeError(f"module 'pijax' has no attribute {name!r}")

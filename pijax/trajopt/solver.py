@@ -84,6 +84,7 @@ from pijax.trajopt.derivatives import (
     check_provider,
     expand_steps,
     linearize,
+    native_fd_supports,
     step_terms,
     stepwise,
 )
@@ -131,15 +132,6 @@ def _check_int(name: str, value, low: int, optional: bool = False) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
         either = "null or " if optional else ""
         raise ValueError(f"{name} must be {either}an integer >= {low} (got {value!r})")
-
-
-def _native_fd_supports(problem: Problem) -> bool:
-    """Whether ``mjd_transitionFD`` takes the problem's native model (it refuses
-    the RK4 integrator)."""
-    import mujoco
-
-    integrator = int(problem.native.model.opt.integrator)
-    return integrator != int(mujoco.mjtIntegrator.mjINT_RK4)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -244,7 +236,7 @@ class SolverConfig:
             second = self.expansion.dynamics_order > 1
             if problem.native is None:
                 derivatives = "autodiff"
-            elif jax.default_backend() == "cpu" and _native_fd_supports(problem):
+            elif jax.default_backend() == "cpu" and native_fd_supports(problem):
                 derivatives = "native_fd2" if second else "native_fd"  # on the host
             else:  # an accelerator: differentiate the MJX step where it runs
                 derivatives = "mjx_autodiff"
