@@ -19,6 +19,7 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import pijax  # noqa: F401  (sets XLA_FLAGS before any JAX computation)
+import pijax._xla  # noqa: F401
 
 log = logging.getLogger("pijax")
 
@@ -74,19 +75,52 @@ def _check_init_states(cfg: dict) -> None:
                          f"(algo={cfg['name']})")  # fmt: skip
 
 
-def compiled_and_timed(fn, *args):
+def _xla_cache_events():
+    """Start counting JAX's persistent-cache hits and misses; returns
+    ``(counts, stop)``."""
+    counts = {"xla_cache_hits": 0, "xla_cache_misses": 0}
+    names = {
+        "/jax/compilation_cache/cache_hits": "xla_cache_hits",
+        "/jax/compilation_cache/cache_misses": "xla_cache_misses",
+    }
+
+    def listener(event, **kw):
+        if event in names:
+            counts[names[event]] += 1
+
+    jax.monitoring.register_event_listener(listener)
+    return counts, lambda: jax.monitoring.unregister_event_listener(listener)
+
+
+def compiled_and_timed(fn, *args, key=None):
     """Compile ``fn`` ahead of time for ``args`` and call it once:
-    ``(result, compile_and_first_call_s, first_call_s)``, one solve (a
-    function without ``.lower``, not jitted, runs twice as :func:`timed`)."""
+    ``(result, compile_and_first_call_s, first_call_s, info)``, one solve (a
+    function without ``.lower``, not jitted, runs twice as :func:`timed`).
+
+    With the compile cache on, the executable is saved in its folder and
+    loaded by a second process (:func:`pijax._xla.compile_cached`): under
+    ``key`` (a JSON-able description of everything the traced program depends
+    on) skipping tracing, lowering and compiling, else under the lowered
+    program (a program with host callbacks) skipping compiling. ``info`` has
+    the phases' seconds (``trace_s``, ``lower_s``, ``load_s``, ``compile_s``
+    where they ran, ``first_call_s``), ``executable`` (hit, written, ...) and
+    JAX's persistent-cache hits and misses during compilation."""
     if not hasattr(fn, "lower"):
-        return timed(fn, *args)
+        out, first, second = timed(fn, *args)
+        return out, first, second, {}
+    folder = pijax._xla.cache_folder()
+    counts, stop = _xla_cache_events()
     t0 = time.perf_counter()
-    compiled = fn.lower(*args).compile()
+    try:
+        compiled, info = pijax._xla.compile_cached(fn, args, folder, key)
+    finally:
+        stop()
+    info.update(counts)
     compile_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     out = jax.block_until_ready(compiled(*args))
-    call_s = time.perf_counter() - t0
-    return out, compile_s + call_s, call_s
+    info["first_call_s"] = call_s = time.perf_counter() - t0
+    return out, compile_s + call_s, call_s, info
 
 
 def timed(fn, *args):
@@ -98,6 +132,13 @@ def timed(fn, *args):
     t0 = time.perf_counter()
     out = jax.block_until_ready(fn(*args))
     return out, first, time.perf_counter() - t0
+
+
+def _source_digest() -> str:
+    import envs
+    import experiments
+
+    return pijax._xla.source_digest(pijax, envs, experiments)
 
 
 def settings(cfg: dict):
@@ -213,7 +254,10 @@ def run(cfg, out_dir) -> dict:
     X0 = initial_states(algo_cfg, task, dtype)  # fddp's guess (None: roll-out)
     args = (x0, U0, task.params, sp) + (() if X0 is None else (X0,))
 
-    res, compile_s, wall_s = compiled_and_timed(solver, *args)
+    # what the traced solver depends on: every setting, what "auto" chose,
+    # the code and the models (pijax._xla.compile_cached adds versions, devices)
+    key = {"config": plain, "resolved": str(resolved), "source": _source_digest()}
+    res, compile_s, wall_s, phases = compiled_and_timed(solver, *args, key=key)
 
     iterations = int(res.iterations)
     history = np.asarray(res.cost_history)[: iterations + 1]
@@ -232,6 +276,7 @@ def run(cfg, out_dir) -> dict:
         "status": STATUS_NAMES[status],
         "wall_time_s": wall_s,  # one solve (the compiled executable's first call)
         "compile_and_first_solve_s": compile_s,
+        "compile_phases": phases,  # where compile_and_first_solve_s went
         "time_per_iteration_s": wall_s / max(iterations, 1),
         "final_mu": float(res.mu),
         # the stopping rule's numbers at the solution (pijax.trajopt.solver)
