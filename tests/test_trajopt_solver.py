@@ -666,12 +666,16 @@ def test_vmapped_line_search_trial_runs_batch_last_and_equals_each_problem():
         jax.vmap(jax.vmap(trial, in_axes=(None, None, None, None, 0)),
                  in_axes=(0, 0, 0, 0, None))
     )(X, U, k, K, alphas)  # fmt: skip
+
+    @jax.jit  # the reference: one problem's rollout and cost, compiled once
+    def reference(X, U, k, K, alpha):
+        Xn, Un = _forward(p, X, U, k, K, alpha, params, lower, upper, True)
+        return Xn, Un, trajectory_cost(p, Xn, Un, params)
+
     for i in range(4):
         for j, out in ((i, per_alpha), (None, nested)):
             for a in range(4) if j is None else (i,):
-                Xn, Un = _forward(p, X[i], U[i], k[i], K[i], alphas[a], params,
-                                  lower, upper, True)  # fmt: skip
-                J = trajectory_cost(p, Xn, Un, params)
+                Xn, Un, J = reference(X[i], U[i], k[i], K[i], alphas[a])
                 got = [o[i] if j is not None else o[i, a] for o in out]
                 assert np.all(np.abs(np.asarray(got[1])) <= 2.0 + 1e-12)
                 np.testing.assert_allclose(got[0], Xn, rtol=1e-12, atol=1e-12)
