@@ -53,8 +53,11 @@ def test_mjx_autodiff_matches_native_fd_and_the_pure_jax_twin():
     fd = linearize(mjx_task.problem, X, U, mjx_task.params, e, "native_fd")
     np.testing.assert_allclose(ref.fx, fd.fx, atol=1e-6)
     np.testing.assert_allclose(ref.fu, fd.fu, atol=1e-6)
-    x_mjx = step(mjx_task.problem, X[0], U[0], 0, mjx_task.params)
-    x_jax = step(jax_task.problem, X[0], U[0], 0, jax_task.params)
+    # compiled: an MJX step op by op dispatches (and compiles) each op alone
+    x_mjx, x_jax = (
+        jax.jit(lambda x, u, t=t: step(t.problem, x, u, 0, t.params))(X[0], U[0])
+        for t in (mjx_task, jax_task)
+    )
     np.testing.assert_allclose(x_mjx, x_jax, atol=1e-12)
 
 
