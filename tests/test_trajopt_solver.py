@@ -1,6 +1,7 @@
 """iLQR / iLQG / DDP / SDDP on pure-JAX problems: analytic references (float64)."""
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
@@ -290,26 +291,36 @@ def test_vmap_over_start_states_matches_single_solves():
         assert np.abs(its).max() <= 1
 
 
-def test_batched_ddp_regularisation_matches_single_solves():
-    """DDP far from the optimum needs its Gauss-Newton fallback and larger mu;
-    in a batch the regularisation loop runs once for all problems (one model
-    per attempt): each problem must still follow its own solve exactly."""
+@functools.cache
+def _four_unicycle_starts(variant):
+    """Four unicycle starts (horizon 30) far from the goal, solved one by one
+    and by the batch solver; computed once for the tests that compare them:
+    ``(problem, params, X0, U0, sp, solver, singles, batch)``."""
     task = unicycle(horizon=30)
     p, params = task.problem, task.params
     X0 = jnp.array(
         [[-1.0, -1.0, 1.0], [0.8, -0.6, 2.0], [0.3, 0.9, -1.5], [0.0, 0.5, 3.0]]
     )
     U0, sp = jnp.zeros((30, 2)), solver_params()
+    solver = make_solver(p, SolverConfig(variant))
+    singles = [solver(X0[i], U0, params, sp) for i in range(4)]
+    batch = make_batch_solver(p, SolverConfig(variant))(X0, U0, params, sp)
+    return p, params, X0, U0, sp, solver, singles, batch
+
+
+def test_batched_ddp_regularisation_matches_single_solves():
+    """DDP far from the optimum needs its Gauss-Newton fallback and larger mu;
+    in a batch the regularisation loop runs once for all problems (one model
+    per attempt): each problem must still follow its own solve exactly."""
+    p, params, X0, U0, sp, solver, singles, compact = _four_unicycle_starts("ddp")
     # the precondition: the full model at the start is not positive definite
     inf = jnp.full(2, jnp.inf)
     lin = linearize(p, rollout(p, X0[0], U0, params), U0, params, Expansion(2, 0))
     first = backward_pass(lin, U0, sp.mu_init, 0.0, -inf, inf, U0, Expansion(2, 0))
     assert not bool(first.ok)
-    solver = make_solver(p, SolverConfig("ddp"))
     batch = jax.vmap(solver, in_axes=(0, None, None, None))(X0, U0, params, sp)
-    compact = make_batch_solver(p, SolverConfig("ddp"))(X0, U0, params, sp)
     for i in range(4):
-        single = solver(X0[i], U0, params, sp)
+        single = singles[i]
         assert int(single.status) == CONVERGED
         for out in (batch, compact):
             assert int(out.iterations[i]) == int(single.iterations)
@@ -329,12 +340,7 @@ def test_batch_line_search_takes_one_trial_a_trip_and_follows_each_problem(varia
     is (bitwise), whatever the state."""
     from pijax.trajopt.solver import _machinery
 
-    task = unicycle(horizon=30)
-    p, params = task.problem, task.params
-    X0 = jnp.array(
-        [[-1.0, -1.0, 1.0], [0.8, -0.6, 2.0], [0.3, 0.9, -1.5], [0.0, 0.5, 3.0]]
-    )
-    U0, sp = jnp.zeros((30, 2)), solver_params()
+    p, params, X0, U0, sp, _, singles, out = _four_unicycle_starts(variant)
     config = SolverConfig(variant)
     init, body, _ = _machinery(p, config, params, sp, X0.dtype, lean_gains=True)
     state = jax.jit(jax.vmap(lambda x0: init(x0, U0)))(X0)
@@ -351,10 +357,8 @@ def test_batch_line_search_takes_one_trial_a_trip_and_follows_each_problem(varia
                 np.testing.assert_array_equal(np.asarray(a)[0], np.asarray(b)[0])
             assert int(after.it[1]) > int(held.it[1])  # the others go on
     assert went_on.sum() >= 2
-    solver = make_solver(p, config)
-    out = make_batch_solver(p, config)(X0, U0, params, sp)
     for i in range(4):
-        single = solver(X0[i], U0, params, sp)
+        single = singles[i]
         assert int(out.iterations[i]) == int(single.iterations)
         assert int(out.status[i]) == int(single.status) == CONVERGED
         np.testing.assert_allclose(
