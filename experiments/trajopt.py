@@ -255,8 +255,12 @@ def run(cfg, out_dir) -> dict:
     args = (x0, U0, task.params, sp) + (() if X0 is None else (X0,))
 
     # what the traced solver depends on: every setting, what "auto" chose,
-    # the code and the models (pijax._xla.compile_cached adds versions, devices)
-    key = {"config": plain, "resolved": str(resolved), "source": _source_digest()}
+    # the code and the models (pijax._xla.compile_cached adds versions,
+    # devices). Only for the tasks of envs, whose code and models the digest
+    # covers; a task registered from elsewhere is keyed by its lowered program
+    key = None
+    if envs.get_task_entry(task_cfg["name"]).make.__module__.split(".")[0] == "envs":
+        key = {"config": plain, "resolved": str(resolved), "source": _source_digest()}
     res, compile_s, wall_s, phases = compiled_and_timed(solver, *args, key=key)
 
     iterations = int(res.iterations)

@@ -193,3 +193,38 @@ def test_a_second_process_loads_and_runs_the_executable(tmp_path):
     # loaded without tracing (and so without lowering's kernel registration)
     assert second["executable"] == "hit" and "trace_s" not in second
     assert second["out"] == [float(v) for v in first(*args)]  # the same numbers
+
+
+def test_the_runner_loads_its_solver_in_a_second_run(tmp_path, monkeypatch):
+    """``experiments.trajopt.run`` twice with the cache on: the second run
+    loads the executable (counted in ``compile_phases``), skipping tracing for
+    a task of ``envs``; a task registered from elsewhere (code the key's digest
+    does not cover) is traced and found by its lowered program instead."""
+    import envs
+    from experiments import trajopt
+
+    def outside(**kw):  # a task whose code lives outside envs
+        return envs.make_task("unicycle", **kw)
+
+    monkeypatch.setitem(envs.TASKS, "outside", envs.TaskEntry("trajopt", outside, ""))
+    _xla.enable_compilation_cache(tmp_path / "jax")
+    try:
+        runs = []
+        for i, name in enumerate(("unicycle", "unicycle", "outside")):
+            cfg = {"task": {"name": name, "horizon": 10}, "algo": {"name": "ilqr"}}
+            jax.clear_caches()  # nothing compiled in memory: a new process's view
+            runs.append(trajopt.run(cfg, tmp_path / str(i)))
+        phases = [m["compile_phases"] for m in runs]
+        assert phases[0]["executable"] == "written"
+        # the same command: loaded without tracing, lowering or compiling
+        assert phases[1]["executable"] == "hit"
+        assert not {"trace_s", "lower_s", "compile_s"} & set(phases[1])
+        # the same program from a task outside envs: traced and lowered, then
+        # found by its lowered text (not by the key), not compiled
+        assert phases[2]["executable"] == "hit"
+        assert "trace_s" in phases[2] and "compile_s" not in phases[2]
+        for m in runs[1:]:
+            assert m["final_cost"] == runs[0]["final_cost"]
+            assert m["cost_history"] == runs[0]["cost_history"]
+    finally:
+        _xla.disable_compilation_cache()
