@@ -396,17 +396,20 @@ def test_ilqr_raises_mu_across_trips_where_its_model_is_not_convex():
     batch = make_batch_solver(problem, SolverConfig("ilqr", max_iterations=100))(
         x0s, U0, {}, sp
     )
+
+    @jax.jit  # compiled once for the three starts
+    def gradient(U, x0):
+        return jax.grad(
+            lambda U: trajectory_cost(problem, rollout(problem, x0, U, {}), U, {})
+        )(U)
+
     for i in range(3):
         res = solver(x0s[i], U0, {}, sp)
         assert int(res.status) == CONVERGED
         its = int(res.iterations)
         hist = np.asarray(res.cost_history)
         assert np.isfinite(hist[: its + 1]).all() and np.isnan(hist[its + 1 :]).all()
-
-        def total(U, x0=x0s[i]):
-            return trajectory_cost(problem, rollout(problem, x0, U, {}), U, {})
-
-        assert float(jnp.max(jnp.abs(jax.grad(total)(res.U)))) < 1e-5
+        assert float(jnp.max(jnp.abs(gradient(res.U, x0s[i])))) < 1e-5
         assert int(batch.iterations[i]) == its
         np.testing.assert_allclose(batch.U[i], res.U, atol=1e-9)
 
