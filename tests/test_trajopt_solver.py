@@ -846,8 +846,9 @@ def test_sddp_box_qp_pendulum_converges_to_a_stationary_point(line_search):
     assert float(res.expected_reduction) <= 1e-9 * float(res.cost)
     assert float(res.grad) <= 1e-5
     objective = _frozen_objective(problem, task.params, res.Vxx)
-    np.testing.assert_allclose(float(objective(x0, res.U)), float(res.cost), rtol=1e-12)
-    g = np.asarray(jax.grad(objective, argnums=1)(x0, res.U))
+    value, g = jax.jit(jax.value_and_grad(objective, argnums=1))(x0, res.U)
+    np.testing.assert_allclose(float(value), float(res.cost), rtol=1e-12)
+    g = np.asarray(g)
     U = np.asarray(res.U)
     g = np.where(((U <= -2.0) & (g > 0)) | ((U >= 2.0) & (g < 0)), 0.0, g)
     assert np.abs(g).max() <= 2e-5  # measured: 6.6e-7
