@@ -435,7 +435,7 @@ def cost(
 
     With the target error ``e(x) = sum_s |p_s(q) - p*_s|^2 + sum_b |p_b(q) -
     p*_b|^2 + sum_j (q_j - q*_j)^2`` (positions by MJX kinematics, in the
-    model's units), the running cost rate and the terminal cost are
+    model's units), the running cost rate and the terminal cost are::
 
         l(x, u) = 1/2 (w_e e(x) + sum_i r_i u_i^2 + w_v |qvel|^2)
         h(x)    = 1/2 w_T (e(x) + w_tv |qvel|^2)
