@@ -197,6 +197,7 @@ def _finger_states(rng, n: int) -> np.ndarray:
     )
 
 
+@pytest.mark.heavy
 def test_mjx_step_and_providers_with_tendon_activations():
     task = finger.finger_flex(moment_arms="B", duration=0.01)  # T = 2
     problem, params, m = task.problem, task.params, task.mj_model
@@ -233,6 +234,7 @@ def test_mjx_step_and_providers_with_tendon_activations():
     )
 
 
+@pytest.mark.heavy
 def test_runner_flexes_with_nonnegative_controls_and_feedback_helps(tmp_path):
     cfg = {
         "task": {"name": "finger_flex", "updates": 1, "moment_arms": "A"},
@@ -440,6 +442,7 @@ def test_study_merges_records_and_keeps_the_lowest_J(tmp_path):
     assert "A: ddp start 1, J 1.2" in md
 
 
+@pytest.mark.heavy
 def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
     """The runner's iLQG (native_fd, box-QP, the library's 1000-iteration cap)
     on the full-length finger_tap, model A, from zero commands. With the

@@ -34,7 +34,7 @@ def _metrics(folder: pathlib.Path) -> dict:
     return json.loads((folder / "metrics.json").read_text())
 
 
-@pytest.mark.slow
+@pytest.mark.heavy
 def test_joblib_multirun_and_vmapped_grid_write_the_same_points(tmp_path):
     sweep = tmp_path / "multirun"
     r = _cli(

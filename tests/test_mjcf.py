@@ -305,7 +305,7 @@ def _cli(args, out: pathlib.Path):
     return json.loads((out / "metrics.json").read_text())
 
 
-@pytest.mark.slow
+@pytest.mark.heavy
 def test_cli_trajopt_converges_on_gymnasium_models_and_replays_natively(tmp_path):
     """task=mjcf on two models this project did not write, from the CLI:
     iLQR converges and native mj_step of the solution's controls reproduces
@@ -344,7 +344,7 @@ def test_cli_trajopt_converges_on_gymnasium_models_and_replays_natively(tmp_path
     assert set(errors) == {"joint:slider", "joint:hinge", "joint:hinge2"}
 
 
-@pytest.mark.slow
+@pytest.mark.heavy
 def test_pi2_on_a_dmp_over_the_actuators_learns():
     """PI2 on task=mjcf_dmp's task (a DMP per actuator) on gymnasium's reacher:
     the noiseless cost falls; the task's cost is trajectory_cost of the DMP's

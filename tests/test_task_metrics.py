@@ -99,8 +99,21 @@ def test_every_registered_task_reports_numbers_of_its_own():
             X = np.broadcast_to(np.asarray(task.x0, float), (T + 1, n))
             sol = SimpleNamespace(X=X, U=np.asarray(task.initial_controls()))
             tm = task_metrics.for_solution(task, sol, 1.0)
-            errors = list(tm["mean"]["terminal_errors"].values())
-            np.testing.assert_allclose(errors, task.x0 - task.goal, err_msg=name)
+            if getattr(task, "targets", None) is not None:  # a user's MJCF model
+                # its errors are named targets' distances (native kinematics):
+                # recomputed here through MJX kinematics at x0
+                from pijax import mjcf
+
+                data = mjcf.kinematics(task.model, np.asarray(task.x0))
+                got = tm["mean"]["terminal_target_errors"]
+                for site, target in task.targets["site_targets"].items():
+                    want = np.linalg.norm(
+                        mjcf.site_pos(task.model, data, site) - np.asarray(target)
+                    )
+                    np.testing.assert_allclose(got[f"site:{site}"], want, rtol=1e-9)
+            else:
+                errors = list(tm["mean"]["terminal_errors"].values())
+                np.testing.assert_allclose(errors, task.x0 - task.goal, err_msg=name)
         numbers = _numbers(tm["mean"])
         assert numbers and all(math.isfinite(x) for x in numbers), (name, tm)
 
