@@ -181,6 +181,31 @@ def test_mjx_kinematics_helpers_match_native(arm):
     np.testing.assert_allclose(np.asarray(tip), [0, 0, -0.5], atol=1e-7)
 
 
+@pytest.mark.parametrize("name", ["reacher.xml", "inverted_double_pendulum.xml"])
+def test_third_party_models_step_and_place_frames_as_native_mujoco(name):
+    """Two models this project did not write (gymnasium's assets): one MJX
+    step of mjcf.dynamics equals native mj_step, and the body frames of
+    mjcf.kinematics equal native mj_kinematics, at random states and controls."""
+    model = mjcf.load(_gym_assets() / name, integrator="euler")
+    step = jax.jit(mjcf.dynamics(mjcf.unclamped(model)))
+    rng = np.random.default_rng(1)
+    x0 = mjcf.initial_state(model)
+    X = x0 + rng.normal(0, 0.2, (3, x0.size))
+    U = rng.uniform(-1, 1, (3, model.nu))
+    for x, u in zip(X, U, strict=True):
+        want = mjcf.native_rollout(model, x, u[None])[1]
+        got = step(jnp.asarray(x), jnp.asarray(u), 0, None)
+        np.testing.assert_allclose(np.asarray(got), want, atol=1e-8)
+    frames = jax.jit(lambda q: mjcf.kinematics(model, q).xpos)
+    data = mujoco.MjData(model)
+    for x in X:
+        data.qpos[:] = x[: model.nq]
+        mujoco.mj_kinematics(model, data)
+        np.testing.assert_allclose(
+            np.asarray(frames(jnp.asarray(x[: model.nq]))), data.xpos, atol=1e-9
+        )
+
+
 def test_cost_is_its_formula_with_native_kinematics(arm):
     target, q_target = np.array([0.3, 0.0, -0.1]), 0.4
     c = mjcf.cost(
