@@ -112,9 +112,9 @@ def model_path(xml: str | pathlib.Path) -> pathlib.Path:
             f"({', '.join(sorted(p.name for p in ASSETS.glob('*.xml')))}) "
             "or an absolute path"
         )
-    if chosen.suffix != ".xml" or not chosen.is_file():
-        raise ValueError(f"model {str(chosen)!r} is not an existing .xml file")
-    return chosen
+    from pijax import mjcf
+
+    return mjcf.model_path(chosen)  # an existing .xml file (one-line refusal)
 
 
 def load_model(xml: str | pathlib.Path) -> mujoco.MjModel:

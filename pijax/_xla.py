@@ -174,16 +174,13 @@ def _host_cpu() -> str:
 def _environment() -> dict:
     """What besides the program changes a compiled computation: versions,
     devices, XLA flags, precision."""
-    import importlib.metadata as md
-
     import jax
 
-    versions = {}
-    for dist in ("jax", "jaxlib", "mujoco", "mujoco-mjx", "numpy"):
-        try:
-            versions[dist] = md.version(dist)
-        except md.PackageNotFoundError:
-            versions[dist] = None
+    from pijax import provenance
+
+    installed = provenance.versions()  # read once per process
+    dists = ("jax", "jaxlib", "mujoco", "mujoco-mjx", "numpy")
+    versions = {d: installed[d] for d in dists}
     devices = [(d.platform, d.device_kind, d.id) for d in jax.devices()]
     return {
         "platform_version": jax.devices()[0].client.platform_version,
