@@ -17,9 +17,9 @@ import time
 
 import jax  # noqa: E402
 import numpy as np  # noqa: E402
+from pijax.experiments.arms import TASK_NAMES, compose  # noqa: E402
 
 import pijax  # noqa: F401  (XLA flags before any JAX computation)
-from experiments.arms import TASK_NAMES, compose  # noqa: E402
 from pijax.learner import update  # noqa: E402
 from pijax.task import batch_rollouts  # noqa: E402
 
@@ -35,8 +35,9 @@ def _best(fn, repeats: int) -> float:
 
 
 def measure(name: str, physics: str, repeats: int) -> dict:
-    import envs
-    from experiments.registry import get_algorithm
+    from pijax.runner.registry import get_algorithm
+
+    from pijax import envs
 
     cfg = compose(name, [f"task.physics={physics}"])
     task = envs.make_task(name, **cfg["task"])

@@ -18,9 +18,9 @@ import time
 import jax
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
+from pijax.envs import finger  # noqa: E402
 
 import pijax  # noqa: F401, E402  (XLA flags before any JAX computation)
-from envs import finger  # noqa: E402
 from pijax.trajopt import Expansion, linearize, rollout  # noqa: E402
 
 

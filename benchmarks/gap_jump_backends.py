@@ -18,9 +18,9 @@ import time
 
 import jax  # noqa: E402
 import numpy as np  # noqa: E402
+from pijax.experiments.gap_jump import compose  # noqa: E402
 
 import pijax  # noqa: F401, E402  (XLA flags before any JAX computation)
-from experiments.gap_jump import compose  # noqa: E402
 from pijax.learner import update  # noqa: E402
 from pijax.task import batch_rollouts  # noqa: E402
 
@@ -38,8 +38,9 @@ def _best(fn, repeats: int) -> tuple[float, float]:
 
 
 def measure(physics: str, duration: float, repeats: int) -> dict:
-    import envs
-    from experiments.registry import get_algorithm
+    from pijax.runner.registry import get_algorithm
+
+    from pijax import envs
 
     cfg = compose("pi2", [f"task.physics={physics}", f"task.duration={duration}"])
     task = envs.make_task("gap_jump", **cfg["task"])

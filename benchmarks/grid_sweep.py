@@ -3,7 +3,7 @@ against the equivalent Hydra multirun (``-m``, one job per point), from the
 CLI, in fresh processes, with the same per-point outputs.
 
 The multirun compiles and runs each point on its own; the grid compiles once
-and runs all points in one call (:mod:`experiments.grid`). Both write
+and runs all points in one call (:mod:`pijax.runner.grid`). Both write
 ``metrics.json`` and plots per point; the final costs are checked to agree.
 Writing the per-point outputs (two PNG plots each) costs the same in both and
 bounds the end-to-end speed-up, so the sweep itself is also timed in-process:
@@ -36,7 +36,7 @@ def cli(args: list[str]) -> float:
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     t = time.perf_counter()
     r = subprocess.run(
-        [sys.executable, "-m", "experiments.run", *args],
+        [sys.executable, "-m", "pijax.runner.run", *args],
         env=env,
         capture_output=True,
         text=True,
@@ -49,8 +49,7 @@ def cli(args: list[str]) -> float:
 def engine_only(args, noise: list[float]) -> tuple[float, float]:
     """Seconds for one engine call per point vs one grid call (compiles included)."""
     sys.path.insert(0, str(ROOT))
-    import envs
-    from pijax import engine
+    from pijax import engine, envs
     from pijax.pi2 import PI2Config, make_pi2, pi2_params
 
     task = envs.make_task(args.task)

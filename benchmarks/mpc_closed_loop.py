@@ -58,8 +58,8 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
+from pijax.envs import trajopt_tasks  # noqa: E402
 
-from envs import trajopt_tasks  # noqa: E402
 from pijax import mppi  # noqa: E402
 from pijax.trajopt import SolverConfig, make_mpc, make_solver, solver_params  # noqa: E402
 from pijax.trajopt.mpc import shift  # noqa: E402

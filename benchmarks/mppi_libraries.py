@@ -43,9 +43,12 @@ import pijax  # noqa: F401  (XLA flags)
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import envs  # noqa: E402
-from envs.trajopt_tasks import PEND_G, PEND_I, PEND_L, PEND_M  # noqa: E402
-from pijax import mppi  # noqa: E402
+from pijax.envs.trajopt_tasks import PEND_G, PEND_I, PEND_L, PEND_M  # noqa: E402
+
+from pijax import (  # noqa: E402
+    envs,
+    mppi,
+)
 from pijax.trajopt.problem import trajectory_cost  # noqa: E402
 
 

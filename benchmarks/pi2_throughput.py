@@ -37,8 +37,8 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 import numpy_pi2  # noqa: E402
+from pijax.envs import kinematic  # noqa: E402
 
-from envs import kinematic  # noqa: E402
 from pijax import engine, pi2  # noqa: E402
 from pijax import learner as learner_lib  # noqa: E402
 from pijax.exploration import make_held_sampler, noise_pattern  # noqa: E402

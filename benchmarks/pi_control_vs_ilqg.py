@@ -46,10 +46,11 @@ import pijax  # noqa: F401  (XLA flags)
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import envs  # noqa: E402
-from experiments import pi_control as pic_runner  # noqa: E402
-from experiments import trajopt as trajopt_runner  # noqa: E402
-from experiments.repro.configs import composed as _cfg  # noqa: E402
+from pijax.experiments.repro.configs import composed as _cfg  # noqa: E402
+from pijax.runner import pi_control as pic_runner  # noqa: E402
+from pijax.runner import trajopt as trajopt_runner  # noqa: E402
+
+from pijax import envs  # noqa: E402
 from pijax import pi_control as pc  # noqa: E402
 from pijax.trajopt.problem import Problem, rollout  # noqa: E402
 

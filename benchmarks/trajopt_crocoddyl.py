@@ -58,8 +58,8 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
+from pijax.envs.trajopt_tasks import unicycle  # noqa: E402
 
-from envs.trajopt_tasks import unicycle  # noqa: E402
 from pijax.trajopt import (  # noqa: E402
     STATUS_NAMES,
     VARIANTS,

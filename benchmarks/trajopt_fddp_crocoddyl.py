@@ -52,8 +52,8 @@ THREADS = (os.environ["OMP_NUM_THREADS"], os.environ["XLA_FLAGS"])
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
+from pijax.envs import trajopt_tasks  # noqa: E402
 
-from envs import trajopt_tasks  # noqa: E402
 from pijax.trajopt import (  # noqa: E402
     STATUS_NAMES,
     Problem,

@@ -13,10 +13,10 @@ from __future__ import annotations
 import argparse
 
 import jax.numpy as jnp  # noqa: E402
+from pijax.envs.trajopt_tasks import cartpole, pendulum  # noqa: E402
+from pijax.runner.trajopt import timed  # noqa: E402
 
 import pijax  # noqa: F401  (XLA flags before any JAX computation)
-from envs.trajopt_tasks import cartpole, pendulum  # noqa: E402
-from experiments.trajopt import timed  # noqa: E402
 from pijax.trajopt import (  # noqa: E402
     STATUS_NAMES,
     SolverConfig,

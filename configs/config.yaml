@@ -1,4 +1,4 @@
-# Root config of `pijax-run` / `python -m experiments.run`.
+# Root config of `pijax-run` / `python -m pijax.runner.run`.
 defaults:
   # the algorithm first, so that a task can pick its own default algorithm
   # (the trajopt tasks: `override /algo@_global_.algo: ilqg`); algo=... on the

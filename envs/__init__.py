@@ -15,7 +15,7 @@ import logging
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from envs import kinematic
+from pijax.envs import kinematic
 
 log = logging.getLogger(__name__)
 
@@ -64,7 +64,7 @@ def quiet_mujoco() -> None:
     ``pijax`` logger at DEBUG level. MuJoCo's C warnings ("the simulation is
     unstable") would go to stdout and to ``MUJOCO_LOG.TXT`` in the working
     directory: they go to the ``envs`` logger instead (instability itself is
-    detected per roll-out, see :mod:`envs.physics`). Idempotent.
+    detected per roll-out, see :mod:`pijax.envs.physics`). Idempotent.
     """
     import mujoco
 
@@ -160,7 +160,7 @@ _make_mjcf_dmp = _trajopt("mjcf_dmp_task", "mjcf_task")[0]
 
 
 def _mjcf_dmp_keys():
-    from envs import mjcf_task
+    from pijax.envs import mjcf_task
 
     return mjcf_task.mjcf_dmp_keys()
 
@@ -179,13 +179,13 @@ TASKS["mjcf_dmp"] = TaskEntry(
 def _finger(factory_name: str):
     def make(**kw):
         quiet_mujoco()
-        from envs import finger  # MuJoCo / MJX only when a finger task is built
+        from pijax.envs import finger  # MuJoCo / MJX only when a finger task is built
 
         return getattr(finger, factory_name)(**kw)
 
     def keys():
         quiet_mujoco()
-        from envs import finger
+        from pijax.envs import finger
 
         return _signature_keys(finger.finger, drop=("movement",))
 
@@ -210,13 +210,13 @@ _ARM_JOINTS = {"arm3_waypoints": 3, "arm6_waypoint": 6, "door": 7}
 def _arm(name: str):
     def make(**kw):
         quiet_mujoco()
-        from envs import arms  # MuJoCo / MJX only when an arm task is built
+        from pijax.envs import arms  # MuJoCo / MJX only when an arm task is built
 
         return arms.make_arm_task(arms.ARM_TASKS[name], **kw)
 
     def keys():
         quiet_mujoco()
-        from envs import arms
+        from pijax.envs import arms
 
         fields = {f.name for f in dataclasses.fields(arms.ArmSettings)}
         factory = _signature_keys(arms.ARM_TASKS[name], drop=("settings",))
@@ -224,7 +224,7 @@ def _arm(name: str):
 
     def arms_defaults(name):
         quiet_mujoco()
-        from envs import arms
+        from pijax.envs import arms
 
         return arms._default_settings(arms.ARM_TASKS[name])
 
@@ -255,7 +255,7 @@ TASKS.update(
 
 
 def _gap_jump(**kw):
-    from envs import gap_jump  # MuJoCo / MJX only when the task is built
+    from pijax.envs import gap_jump  # MuJoCo / MJX only when the task is built
 
     return gap_jump.make_gap_jump(**kw)
 
@@ -266,7 +266,7 @@ TASKS["gap_jump"] = TaskEntry(
 
 
 def _rhythmic(**kw):
-    from envs import rhythmic
+    from pijax.envs import rhythmic
 
     return rhythmic.rhythmic_viapoint(**kw)
 

@@ -14,7 +14,7 @@ constant ``alpha_K``, so ``K_P = Phi^T (theta + eps_t)``),
 with ``B`` Gaussians equally spaced over the movement (``w`` = ``gain_width``
 times their spacing), so a constant ``theta`` gives a constant gain. The PD
 law (eq. 6.8) tracks the DMP's ``q_d, qdot_d`` with those gains; how it runs
-without per-step Python in either backend is in :mod:`envs.physics`.
+without per-step Python in either backend is in :mod:`pijax.envs.physics`.
 
 ``xi`` is chosen per joint as ``2 zeta sqrt(M_jj)`` at the start pose
 (``M`` the joint-space inertia, armature included; ``zeta = damping_ratio``),
@@ -47,8 +47,8 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
+from pijax.envs import physics
 
-from envs import physics
 from pijax import _validate, dmp
 from pijax.task import RolloutResult, TaskSpec
 

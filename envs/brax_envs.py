@@ -3,7 +3,7 @@
 Registered in ``brax.envs`` as ``pijax_arm3_waypoints``, ``pijax_arm6_waypoint``
 and ``pijax_door`` when this module is imported::
 
-    import envs.brax_envs  # noqa: F401
+    import pijax.envs.brax_envs  # noqa: F401
     env = brax.envs.get_environment("pijax_arm3_waypoints")
     state = jax.jit(env.reset)(jax.random.PRNGKey(0))
     state = jax.jit(env.step)(state, jnp.zeros(env.action_size))
@@ -11,7 +11,7 @@ and ``pijax_door`` when this module is imported::
 Action ``[2 J]`` in ``[-1, 1]``: the first ``J`` entries are the PD set point
 ``q_d = q_start + action_scale * a`` (rad), the last ``J`` the proportional gains,
 mapped affinely to ``[K_min, K_max]``; ``K_D = xi sqrt(K_P)`` as in the
-PI2 tasks (:mod:`envs.arms`). The reward is minus the task's per-step cost
+PI2 tasks (:mod:`pijax.envs.arms`). The reward is minus the task's per-step cost
 (eq. 6.38 for the way-point tasks without its end-effector acceleration
 term, which one step does not determine; gains plus the door's opening
 shortfall on the last step for the door); ``done`` after the task's ``N`` steps.
@@ -23,22 +23,21 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-import envs
+from pijax import envs
 
 envs.quiet_mujoco()  # before brax imports MJX: its notices off stdout
 
 from brax import envs as brax_envs  # noqa: E402
 from brax.envs.base import PipelineEnv, State  # noqa: E402
 from brax.io import mjcf  # noqa: E402
-
-from envs import arms, physics  # noqa: E402
+from pijax.envs import arms, physics  # noqa: E402
 
 
 class ArmEnv(PipelineEnv):
-    """One :class:`envs.arms.ArmTask`'s model and cost as a Brax ``PipelineEnv``.
+    """One :class:`pijax.envs.arms.ArmTask`'s model and cost as a Brax ``PipelineEnv``.
 
     Args:
-        task_name: a key of :data:`envs.arms.ARM_TASKS`.
+        task_name: a key of :data:`pijax.envs.arms.ARM_TASKS`.
         action_scale: rad of set-point offset per unit action.
     """
 

@@ -34,8 +34,8 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
+from pijax.envs.trajopt_tasks import ASSETS, TrajOptTask, cost_params, mjx_problem
 
-from envs.trajopt_tasks import ASSETS, TrajOptTask, cost_params, mjx_problem
 from pijax import _validate
 
 JOINTS = ("MCP", "PIP", "DIP")
@@ -201,7 +201,7 @@ def finger_xml(
 def load_finger(**kw):
     """Compile :func:`finger_xml` into an ``MjModel`` with ctrl clamping off.
 
-    As in :func:`envs.trajopt_tasks.load_model`: ``ctrlrange`` stays (it gives
+    As in :func:`pijax.envs.trajopt_tasks.load_model`: ``ctrlrange`` stays (it gives
     the solver's non-negative box) but MJX does not clamp, the solver does.
     """
     import mujoco

@@ -1,12 +1,12 @@
 """The robot-dog gap jump (thesis 6.4.4), native MuJoCo or MJX physics.
 
-A LittleDog-like quadruped (:mod:`envs.gap_jump_model`: 2.44 kg, 12 actuated
+A LittleDog-like quadruped (:mod:`pijax.envs.gap_jump_model`: 2.44 kg, 12 actuated
 DOF, floating base) stands with its front feet at the edge of a ``gap`` wide
 gap and must jump across. Each DOF is a DMP with 50 basis functions
 (``theta: [12, 50]``, the ``ijspeert2013`` DMP of :mod:`pijax.dmp`: a jump
 starts and ends in the same pose, ``g = y0``, where the thesis form
 degenerates); the DMPs' positions and velocities are tracked by PD servos with
-constant gains through the three-actuator layout of :mod:`envs.physics`, so a
+constant gains through the three-actuator layout of :mod:`pijax.envs.physics`, so a
 rollout is one open-loop control sequence for either backend.
 
 The seed is a demonstration (thesis 6.4.4: "manual adjustment of spline nodes
@@ -42,7 +42,7 @@ constants the thesis leaves unstated are fixed by three rules, each applied
 before any learning (issue 30; results/gap_jump/README.md, "The rules"):
 
 * **Rule 2, the lab2010 DMP time constants** (the rest of chapter 6,
-  :mod:`envs.kinematic`'s ``lab2010`` preset, the CLMC lab's ``dcp.m``):
+  :mod:`pijax.envs.kinematic`'s ``lab2010`` preset, the CLMC lab's ``dcp.m``):
   ``time_constant = duration / 0.5`` (2 s for the 1 s jump) and
   ``alpha_x = alpha_z / 3``; the running terms (roll, yaw, forcing and
   parameter terms) are multiplied by ``dmp_dt / 0.01 s``, so that their
@@ -81,9 +81,9 @@ import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
+from pijax.envs import gap_jump_model as gm
+from pijax.envs import physics
 
-from envs import gap_jump_model as gm
-from envs import physics
 from pijax import dmp
 from pijax.task import RolloutResult, TaskSpec
 

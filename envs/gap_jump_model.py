@@ -15,7 +15,7 @@ are LittleDog-sized and stated here once):
   actuator torque limited to +-``torque_limit`` (5 N m) per joint
   (``actuatorfrcrange``: the limit applies to the sum of the three PD
   actuators below, so native MuJoCo and MJX clip the same total torque);
-* PD position control by the three-actuator layout of :mod:`envs.physics`
+* PD position control by the three-actuator layout of :mod:`pijax.envs.physics`
   (``[K_P x 12, K_D x 12, feed-forward x 12]``, the "affine-actuator trick"):
   a whole closed-loop rollout is an open-loop control sequence;
 * floor: two boxes (platforms, top at ``z = 0``) with a gap of ``gap`` metres

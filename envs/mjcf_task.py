@@ -5,7 +5,7 @@ actuator): a user's MJCF model with the cost of :func:`pijax.mjcf.cost`.
 Both take the same keys (``configs/task/mjcf.yaml``, ``mjcf_dmp.yaml``):
 ``model`` (null: the packaged 2-link arm ``envs/assets/arm2.xml``; a bare
 name: a packaged model; otherwise an absolute path to an ``.xml`` file,
-validated as every task's model path, :func:`envs.physics.model_path`),
+validated as every task's model path, :func:`pijax.envs.physics.model_path`),
 ``integrator`` (null: the model's), ``horizon``, ``qpos0`` / ``qvel0``,
 the targets ``site_targets`` / ``body_targets`` / ``joint_targets`` and the
 cost weights (null: :func:`pijax.mjcf.cost`'s defaults). With ``model`` null
@@ -20,8 +20,8 @@ import inspect
 from typing import Any
 
 import numpy as np
+from pijax.envs.trajopt_tasks import TrajOptTask
 
-from envs.trajopt_tasks import TrajOptTask
 from pijax import mjcf
 
 DEMO_MODEL = "arm2.xml"
@@ -40,7 +40,7 @@ def _plain_targets(targets):
 
 def _model_and_cost(model, integrator, targets: dict, weights: dict):
     """``(MjModel, targets, Cost)`` of the task keys (module doc)."""
-    from envs import physics
+    from pijax.envs import physics
 
     targets = {k: _plain_targets(v) for k, v in targets.items()}
     if model is not None and not isinstance(model, str):

@@ -37,7 +37,7 @@ native backend therefore detects every reset (the simulation time of step
 ``i`` is not ``(i + 1) dt``) and every non-finite state, and returns that
 whole roll-out as NaN, so that the learner counts it as invalid and gives it
 zero weight exactly as for MJX. MuJoCo's warning text goes to the ``envs``
-logger, not to stdout or ``MUJOCO_LOG.TXT`` (:func:`envs.quiet_mujoco`).
+logger, not to stdout or ``MUJOCO_LOG.TXT`` (:func:`pijax.envs.quiet_mujoco`).
 """
 
 from __future__ import annotations
@@ -50,8 +50,8 @@ import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
+from pijax.envs import quiet_mujoco
 
-from envs import quiet_mujoco
 from pijax import _validate
 
 quiet_mujoco()  # before the first `from mujoco import mjx` (its notices)

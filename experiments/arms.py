@@ -2,8 +2,8 @@
 
 Usage::
 
-    python -m experiments.arms                      # all three tasks, results/arms
-    python -m experiments.arms --task door --runs 2 --physics mjx
+    python -m pijax.experiments.arms              # all three tasks, results/arms
+    python -m pijax.experiments.arms --task door --runs 2 --physics mjx
 
 Each task is built exactly as the runner builds it (Hydra config
 ``task=<name> algo=pi2``, so the thesis settings of ``configs/task/*.yaml`` and
@@ -28,9 +28,9 @@ import time
 
 import jax
 import numpy as np
+from pijax.runner import io, plots_arms, task_metrics
 
 import pijax  # noqa: F401  (XLA flags before any JAX computation)
-from experiments import io, plots_arms, task_metrics
 from pijax import engine
 
 TASK_NAMES = ("arm3_waypoints", "arm6_waypoint", "door")
@@ -39,7 +39,7 @@ SNAPSHOT = {"arm3_waypoints": 30, "arm6_waypoint": 30, "door": 6}
 
 def compose(task_name: str, overrides=()) -> dict:
     """The runner's resolved config for ``task=<task_name> algo=pi2``."""
-    from experiments.repro import configs
+    from pijax.experiments.repro import configs
 
     return configs.composed([f"task={task_name}", "algo=pi2", *overrides])
 
@@ -74,8 +74,9 @@ def learn(task, learner, params, n_runs: int, n_updates: int, seed: int = 0):
 def reproduce(
     name: str, out: pathlib.Path, runs: int, updates: int, physics: str | None
 ):
-    import envs
-    from experiments.registry import get_algorithm
+    from pijax.runner.registry import get_algorithm
+
+    from pijax import envs
 
     overrides = [f"task.physics={physics}"] if physics else []
     cfg = compose(name, overrides)
@@ -87,7 +88,7 @@ def reproduce(
     terms = jax.jit(jax.vmap(jax.vmap(task.cost_terms)))(thetas)  # [U+1, runs]
     terms = {k: np.asarray(v) for k, v in terms.items()}
 
-    def curve(key):  # band: 10-90 % over runs (experiments.plots.band)
+    def curve(key):  # band: 10-90 % over runs (pijax.runner.plots.band)
         v = terms[key]
         return {"mean": v.mean(1), "std": v.std(1), "runs": v.T}
 
@@ -206,7 +207,7 @@ def main(argv=None) -> None:
         )
         print(json.dumps(io._jsonable(m["final_run0"])))
     if a.task == "all":
-        cmd = "python -m experiments.arms " + " ".join(
+        cmd = "python -m pijax.experiments.arms " + " ".join(
             sys.argv[1:] if argv is None else argv
         )
         write_readme(out, metrics, cmd.strip(), time.perf_counter() - t0)

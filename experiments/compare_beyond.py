@@ -2,9 +2,9 @@
 
 Usage::
 
-    python -m experiments.compare_beyond                      # all tasks
-    python -m experiments.compare_beyond --tasks reach_1dof --runs 2 --updates 50
-    python -m experiments.compare_beyond --out results/beyond_thesis
+    python -m pijax.experiments.compare_beyond                      # all tasks
+    python -m pijax.experiments.compare_beyond --tasks reach_1dof --runs 2 --updates 50
+    python -m pijax.experiments.compare_beyond --out results/beyond_thesis
 
 Every (task, algorithm) pair runs with the settings ``pijax-run`` would use
 (``configs/task/*.yaml``, ``configs/algo/*.yaml`` with ``configs/tuned/``
@@ -31,13 +31,12 @@ import time
 
 import jax.numpy as jnp
 import numpy as np
+from pijax.experiments.repro.configs import load
+from pijax.experiments.repro.report import THESIS_TABLE
+from pijax.runner import io, plots
+from pijax.runner.registry import get_algorithm
 
-import envs
-from experiments import io, plots
-from experiments.registry import get_algorithm
-from experiments.repro.configs import load
-from experiments.repro.report import THESIS_TABLE
-from pijax import engine
+from pijax import engine, envs
 
 ALGOS = ("pi2", "pi2_cma", "pibb", "cmaes")
 LABELS = {a: plots.ALGO_LABELS[a] for a in ALGOS}
@@ -331,7 +330,7 @@ def main(argv=None) -> None:
         },
     )
     header = (
-        f"`python -m experiments.compare_beyond --runs {args.runs}"
+        f"`python -m pijax.experiments.compare_beyond --runs {args.runs}"
         + (f" --updates {args.updates}" if args.updates else "")
         + f" --seed {args.seed}`: {wall:.0f} s wall time."
     )

@@ -2,8 +2,8 @@
 
 Usage::
 
-    python -m experiments.finger                      # both tasks, both models
-    python -m experiments.finger --tasks finger_flex --models A --no-compare
+    python -m pijax.experiments.finger                      # both tasks, both models
+    python -m pijax.experiments.finger --tasks finger_flex --models A --no-compare
 
 Each case is built as the runner builds it (Hydra config ``task=<task>
 algo=ilqg task.moment_arms=<A|B>``, float64) and solved by iLQG with the
@@ -45,7 +45,7 @@ MODEL_LABEL = {"A": "model A (An et al. 1983)", "B": "model B (Valero-Cuevas 199
 
 def compose(task_name: str, overrides=()) -> dict:
     """The runner's resolved config for ``task=<task_name> algo=ilqg``."""
-    from experiments.repro import configs
+    from pijax.experiments.repro import configs
 
     return configs.composed([f"task={task_name}", "algo=ilqg", *overrides])
 
@@ -53,8 +53,9 @@ def compose(task_name: str, overrides=()) -> dict:
 def build_case(task_name: str, model: str, algo: str, derivatives: str):
     """``(task, solver, solver_params)`` of one task / moment-arm model /
     algorithm / derivative provider, built as the runner builds them."""
-    import envs
-    from experiments import trajopt
+    from pijax.runner import trajopt
+
+    from pijax import envs
 
     cfg = compose(
         task_name,
@@ -85,7 +86,7 @@ def solve_case(
 
     ``U0`` (``[T, 7]``) is the initial guess (the task's zero commands if None).
     """
-    from experiments import trajopt
+    from pijax.runner import trajopt
 
     task, solver, sp = build_case(task_name, model, algo, derivatives)
     dtype = jnp.result_type(float)
@@ -151,7 +152,7 @@ def _merge_record(out, dtype: str, rec: dict, U) -> None:
     import json
     import os
 
-    from experiments.io import write_json, write_npz
+    from pijax.runner.io import write_json, write_npz
 
     path = out / f"multistart_{dtype}.json"
     lock = os.open(out, os.O_RDONLY)  # a lock on the folder: no stray lock file
@@ -297,7 +298,7 @@ def multistart_markdown(out) -> str:
     every float64 solve, and the recruitment at each model's best solution."""
     import json
 
-    from envs.finger import TENDONS
+    from pijax.envs.finger import TENDONS
 
     rows = []
     for path in sorted(pathlib.Path(out).glob("multistart_*.json")):
@@ -423,7 +424,7 @@ def _points(task, X) -> np.ndarray:
     flexion turns counter-clockwise, so the proximal link's absolute angle is
     ``pi + q_MCP`` (the tapping task's printed first angle).
     """
-    from envs.finger import LENGTHS
+    from pijax.envs.finger import LENGTHS
 
     phi = np.pi + np.cumsum(np.asarray(X)[:, :3], axis=1)
     seg = np.stack([np.cos(phi), np.sin(phi)], axis=-1) * np.asarray(LENGTHS)[:, None]
@@ -432,7 +433,7 @@ def _points(task, X) -> np.ndarray:
 
 
 def plot_postures(path, task, X, title) -> None:
-    from experiments.plots import plt, save_figure
+    from pijax.runner.plots import plt, save_figure
 
     P = _points(task, X)
     fig, ax = plt.subplots(figsize=(5, 4))
@@ -457,8 +458,8 @@ def _time(task, n):
 
 
 def plot_excursions(path, task, X, title) -> None:
-    from envs.finger import TENDONS
-    from experiments.plots import plt, save_figure
+    from pijax.envs.finger import TENDONS
+    from pijax.runner.plots import plt, save_figure
 
     E = 1e3 * task.excursions(X)
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -474,8 +475,8 @@ def plot_excursions(path, task, X, title) -> None:
 
 
 def plot_tensions(path, task, X, title) -> None:
-    from envs.finger import EXTENSORS, FLEXORS, TENDONS
-    from experiments.plots import plt, save_figure
+    from pijax.envs.finger import EXTENSORS, FLEXORS, TENDONS
+    from pijax.runner.plots import plt, save_figure
 
     F = task.tensions(X)
     t = _time(task, len(F))
@@ -496,8 +497,8 @@ def plot_tensions(path, task, X, title) -> None:
 
 
 def plot_torques(path, task, X, title) -> None:
-    from envs.finger import JOINTS
-    from experiments.plots import plt, save_figure
+    from pijax.envs.finger import JOINTS
+    from pijax.runner.plots import plt, save_figure
 
     T = 1e3 * task.torques(X)
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -513,7 +514,7 @@ def plot_torques(path, task, X, title) -> None:
 
 
 def plot_closed_loop(path, studies: dict, task_name: str) -> None:
-    from experiments.plots import plt, save_figure
+    from pijax.runner.plots import plt, save_figure
 
     fig, axes = plt.subplots(1, len(studies), figsize=(5 * len(studies), 3.6))
     axes = np.atleast_1d(axes)
@@ -548,7 +549,7 @@ def comparison_markdown(
     cases: dict, studies: dict, compare: dict, wall: float, rollouts: int = 100
 ) -> str:
     """The Markdown report of every case (see the module docstring)."""
-    from envs.finger import JOINTS, TENDONS
+    from pijax.envs.finger import JOINTS, TENDONS
 
     starts = {info["start"] for case in cases.values() for _, _, info in case.values()}
     w_L = {
@@ -558,7 +559,7 @@ def comparison_markdown(
     lines = [
         "# Index finger (thesis ch. 8): iLQG on two moment-arm models",
         "",
-        "Generated by `python -m experiments.finger"
+        "Generated by `python -m pijax.experiments.finger"
         + (" --init best" if best else "")
         + "` "
         + (
@@ -664,7 +665,7 @@ def comparison_markdown(
 
 
 def _write_text(path, text: str) -> None:
-    from experiments.io import _atomic_write
+    from pijax.runner.io import _atomic_write
 
     _atomic_write(path, lambda fh: fh.write(text.encode()))
 
@@ -692,8 +693,8 @@ def main(argv=None) -> int:
     )
     args = ap.parse_args(argv)
 
-    from envs.finger import closed_loop_study
-    from experiments.io import with_provenance, write_json
+    from pijax.envs.finger import closed_loop_study
+    from pijax.runner.io import with_provenance, write_json
 
     jax.config.update("jax_enable_x64", args.precision == "float64")
     out = pathlib.Path(args.out)

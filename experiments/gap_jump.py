@@ -2,12 +2,12 @@
 
 Usage::
 
-    python -m experiments.gap_jump                  # PI2, PoWER, REINFORCE; 10 runs
-    python -m experiments.gap_jump --algos pi2 --runs 2 --out /tmp/gj
-    python -m experiments.gap_jump --tune    # the grid rule on seed 1: tuning.json
-    python -m experiments.gap_jump --study   # PI2 over seeds 1, 2: study_100.json
-    python -m experiments.gap_jump --agreement  # native vs MJX: agreement.json
-    python -m experiments.gap_jump --diagnose   # diagnostics: diagnose.json
+    python -m pijax.experiments.gap_jump          # PI2, PoWER, REINFORCE; 10 runs
+    python -m pijax.experiments.gap_jump --algos pi2 --runs 2 --out /tmp/gj
+    python -m pijax.experiments.gap_jump --tune  # the grid rule on seed 1: tuning.json
+    python -m pijax.experiments.gap_jump --study   # PI2 over seeds 1, 2: study_100.json
+    python -m pijax.experiments.gap_jump --agreement  # native vs MJX: agreement.json
+    python -m pijax.experiments.gap_jump --diagnose   # diagnostics: diagnose.json
 
 Each learner is built exactly as the runner builds it (Hydra config
 ``task=gap_jump algo=<name>``: ``configs/task/gap_jump.yaml`` and the
@@ -41,9 +41,9 @@ import time
 
 import jax.numpy as jnp
 import numpy as np
+from pijax.runner import io, plots
 
 import pijax  # noqa: F401  (XLA flags before any JAX computation)
-from experiments import io, plots
 from pijax import engine
 
 ALGOS = ("pi2", "power", "reinforce")
@@ -67,7 +67,7 @@ RULES = [
 def compose(algo: str, overrides=()) -> dict:
     """The runner's resolved config for ``task=gap_jump algo=<algo>`` under
     issue 30's rules (:data:`RULES`)."""
-    from experiments.repro import configs
+    from pijax.experiments.repro import configs
 
     return configs.composed(["task=gap_jump", f"algo={algo}", *RULES, *overrides])
 
@@ -82,8 +82,9 @@ def rollout_axis(learner, updates: int, reuse: int) -> np.ndarray:
 def learn(algo: str, runs: int, seed: int, overrides=(), rollouts=None):
     """Build ``algo`` on ``gap_jump`` as the runner does and run it for
     ``rollouts`` roll-outs per run (default :data:`TOTAL_ROLLOUTS`)."""
-    import envs
-    from experiments.registry import get_algorithm
+    from pijax.runner.registry import get_algorithm
+
+    from pijax import envs
 
     cfg = compose(algo, [*OVERRIDES.get(algo, []), *overrides])
     task = envs.make_task("gap_jump", **cfg["task"])
@@ -108,8 +109,9 @@ TUNE_FINALISTS = 4
 def _grid_finals(algo: str, points: list[dict], seed: int, runs: int) -> np.ndarray:
     """Final noiseless costs ``[G, R]`` of ``algo`` at every grid point, one
     vmapped call (every point sees the same keys), 100 roll-outs per run."""
-    import envs
-    from experiments.registry import get_algorithm
+    from pijax.runner.registry import get_algorithm
+
+    from pijax import envs
 
     cfg = compose(algo, OVERRIDES.get(algo, []))
     task = envs.make_task("gap_jump", **cfg["task"])
@@ -144,7 +146,7 @@ def _ranked(points, finals) -> list[dict]:
 def tune(algo: str, seed: int = TUNE_SEED, runs=TUNE_RUNS) -> dict:
     """The fixed grid rule, on a seed other than the reported runs': every
     point of ``algo``'s tuning grid (``configs/sweep``,
-    :func:`experiments.repro.configs.grid`) for ``runs[0]`` runs of 100
+    :func:`pijax.experiments.repro.configs.grid`) for ``runs[0]`` runs of 100
     roll-outs, then the :data:`TUNE_FINALISTS` best for ``runs[1]`` runs; the
     chosen point has the lowest mean final noiseless cost in the second stage
     (three runs alone pick 0.1 or 0.3 for PI2 depending on the seed).
@@ -152,7 +154,7 @@ def tune(algo: str, seed: int = TUNE_SEED, runs=TUNE_RUNS) -> dict:
     Returns ``{"seed", "runs", "grid": rows, "finalists": rows, "chosen"}``,
     rows ``{point, final_mean, finals}`` sorted best first (non-finite last).
     """
-    from experiments.repro import configs
+    from pijax.experiments.repro import configs
 
     points = configs.grid(algo)
     grid = _ranked(points, _grid_finals(algo, points, seed, runs[0]))
@@ -396,9 +398,9 @@ def agreement(thetas: dict[str, np.ndarray], noisy: int = 3, seed: int = 0) -> l
     """
     import jax
     import mujoco
+    from pijax.envs import gap_jump
 
-    import envs
-    from envs import gap_jump
+    from pijax import envs
 
     jax.config.update("jax_enable_x64", True)
     cfg = compose("pi2")["task"]
@@ -458,9 +460,9 @@ def diagnose(finals: np.ndarray, batches: int = 20, seed: int = 0, points: int =
       (``points`` steps): whether the landing moves smoothly or jumps.
     """
     import jax
+    from pijax.runner.registry import get_algorithm
 
-    import envs
-    from experiments.registry import get_algorithm
+    from pijax import envs
     from pijax.task import noiseless_cost
 
     cfg = compose("pi2")
@@ -719,7 +721,7 @@ def main(argv=None) -> None:
         {"before\n(demonstration)": fb, f"after\n({best}, run 0)": fa},
         times,
     )
-    from experiments.plots_arms import write_animation
+    from pijax.runner.plots_arms import write_animation
 
     gif = [np.concatenate([b, f], axis=0) for b, f in zip(fb, fa, strict=True)]
     write_animation(out / "gap_jump_before_after.gif", gif, fps=3)

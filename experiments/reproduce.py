@@ -2,17 +2,17 @@
 
 Usage::
 
-    python -m experiments.reproduce fig6_1      # reach_1dof, 15 and 2 roll-outs
-    python -m experiments.reproduce fig6_2      # viapoint_1dof, all algorithms
-    python -m experiments.reproduce fig6_3      # viapoint_ndof 2/10/50 DOF + table
-    python -m experiments.reproduce all         # the three and results/summary.md
-    python -m experiments.reproduce summary     # summary.md from the saved curves
-    python -m experiments.reproduce tune --task viapoint_ndof --dof 10
+    python -m pijax.experiments.reproduce fig6_1      # reach_1dof, 15 and 2 roll-outs
+    python -m pijax.experiments.reproduce fig6_2      # viapoint_1dof, all algorithms
+    python -m pijax.experiments.reproduce fig6_3  # viapoint_ndof 2/10/50 DOF + table
+    python -m pijax.experiments.reproduce all         # the three and results/summary.md
+    python -m pijax.experiments.reproduce summary     # summary.md from the saved curves
+    python -m pijax.experiments.reproduce tune --task viapoint_ndof --dof 10
 
 Options: ``--runs 10 --updates 1000 --seed 0 --out results``. Settings are
 those of ``pijax-run`` (Hydra compose of ``configs/``: the task's preset, each
 algorithm's per-task tuned values of ``configs/tuned/``); runs go through
-:func:`pijax.engine.run_batched`. The pieces live in :mod:`experiments.repro`.
+:func:`pijax.engine.run_batched`. The pieces live in :mod:`pijax.experiments.repro`.
 """
 
 from __future__ import annotations
@@ -24,11 +24,11 @@ import time
 
 import jax.numpy as jnp
 import numpy as np
+from pijax.experiments.repro import figures, metrics, optimum, report, tuning
+from pijax.experiments.repro import runs as repro_runs
+from pijax.runner import io
 
 import pijax  # noqa: F401  (XLA flags before any JAX computation)
-from experiments import io
-from experiments.repro import figures, metrics, optimum, report, tuning
-from experiments.repro import runs as repro_runs
 
 GRADIENT = ("reinforce", "gpomdp", "enac", "fd")
 BASELINES = ("reinforce", "gpomdp", "enac")  # the thesis's claims name these
@@ -521,7 +521,7 @@ def summary(out, args) -> None:
     lines = [
         "# Thesis section 6.4 reproduced with pijax",
         "",
-        f"`python -m experiments.reproduce all --runs {args.runs} --updates "
+        f"`python -m pijax.experiments.reproduce all --runs {args.runs} --updates "
         f"{args.updates}` (or each figure, then `summary`). Task constants: "
         "preset `lab2010`, the CLMC lab's (envs/kinematic.py); tuned values: "
         "[results/tuning](tuning/README.md) (every method at every task and DOF "
@@ -559,7 +559,7 @@ def summary(out, args) -> None:
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m experiments.reproduce")
+    parser = argparse.ArgumentParser(prog="python -m pijax.experiments.reproduce")
     parser.add_argument(
         "what", choices=["fig6_1", "fig6_2", "fig6_3", "all", "summary", "tune"]
     )

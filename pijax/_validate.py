@@ -2,7 +2,7 @@
 
 Every check runs on NumPy / Python values before anything is traced or
 compiled and raises one ``ValueError`` line that names the setting and its
-valid range, so the runner (``experiments/run.py``) can pass it on as is.
+valid range, so the runner (``runner/run.py``) can pass it on as is.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ config dataclass (``n_rollouts``, ``noise_mode``, ...);
 builder (``noise``, ``h``, ``lr``, ...). Both are the library's one source of
 each default (as evosax's ``default_params``); an unknown name or setting is
 refused in one line that lists the valid ones. The CLI
-(``experiments/registry.py``) builds its learners through the same two calls.
+(``runner/registry.py``) builds its learners through the same two calls.
 
 The params builders work under ``jax.jit`` / ``jax.vmap``: values that are
 tracers are not validated (a sweep over a setting)::

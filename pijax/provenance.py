@@ -1,7 +1,7 @@
 """What produced a result: library versions, source commit, JAX devices, precision.
 
 :func:`provenance` returns three keys for a metrics file (the runner adds them
-to every ``metrics.json`` through ``experiments.io.with_provenance``)::
+to every ``metrics.json`` through ``pijax.runner.io.with_provenance``)::
 
     {
       "versions": {"pijax": "0.1.0", "pijax_commit": "9ab23fc...",

@@ -7,8 +7,8 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
+from pijax.envs import arms, physics
 
-from envs import arms, physics
 from pijax.learner import make_run
 from pijax.pi2 import PI2Config, make_pi2, pi2_params
 from pijax.task import noiseless_cost
@@ -133,9 +133,9 @@ def test_unknown_backend_and_bad_shapes_are_refused():
 
 def test_registry_and_pi2_config_pick_the_thesis_settings():
     from hydra import compose, initialize
+    from pijax.runner.run import _plain
 
-    import envs
-    from experiments.run import _plain
+    from pijax import envs
 
     with initialize(version_base=None, config_path="../configs"):
         door_cfg = _plain(compose("config", overrides=["task=door", "algo=pi2"]))
@@ -161,8 +161,7 @@ def test_registry_and_pi2_config_pick_the_thesis_settings():
 
 def test_brax_env_steps():
     import brax.envs
-
-    import envs.brax_envs  # noqa: F401  (registers the environments)
+    import pijax.envs.brax_envs  # noqa: F401  (registers the environments)
 
     env = brax.envs.get_environment("pijax_arm3_waypoints")
     J = 3

@@ -12,8 +12,7 @@ from evosax.algorithms import CMA_ES
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import envs
-from pijax import cmaes, engine, pi2_cma, pibb
+from pijax import cmaes, engine, envs, pi2_cma, pibb
 from pijax.learner import Batch
 from pijax.task import TaskSpec
 

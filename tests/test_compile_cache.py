@@ -196,12 +196,13 @@ def test_a_second_process_loads_and_runs_the_executable(tmp_path):
 
 
 def test_the_runner_loads_its_solver_in_a_second_run(tmp_path, monkeypatch):
-    """``experiments.trajopt.run`` twice with the cache on: the second run
+    """``pijax.runner.trajopt.run`` twice with the cache on: the second run
     loads the executable (counted in ``compile_phases``), skipping tracing for
     a task of ``envs``; a task registered from elsewhere (code the key's digest
     does not cover) is traced and found by its lowered program instead."""
-    import envs
-    from experiments import trajopt
+    from pijax.runner import trajopt
+
+    from pijax import envs
 
     def outside(**kw):  # a task whose code lives outside envs
         return envs.make_task("unicycle", **kw)

@@ -2,11 +2,11 @@
 
 Random overrides are drawn from every key of every task and algorithm config
 (and the runner's own keys) with wrong types, out-of-range and non-finite
-values, and go through :func:`experiments.run.preflight`: the whole check
+values, and go through :func:`pijax.runner.run.preflight`: the whole check
 that ``pijax-run`` makes before Hydra writes anything (keys and types against
 ``configs/``, the library's constructors, the memory guard, the run dir).
 Nothing is compiled, so each example takes well under a second. The outcome
-must be 0 (valid) or :data:`~experiments.run.EXIT_BAD_INPUT` with exactly one
+must be 0 (valid) or :data:`~pijax.runner.run.EXIT_BAD_INPUT` with exactly one
 line on stderr, never another exception.
 
 Beyond single scalar overrides (issue 33): list-valued and nested values,
@@ -32,8 +32,9 @@ CONFIGS = ROOT / "configs"
 
 
 def _pairs():
-    import envs
-    from experiments.registry import ALGORITHMS, TASK_KIND_FOR_FAMILY
+    from pijax.runner.registry import ALGORITHMS, TASK_KIND_FOR_FAMILY
+
+    from pijax import envs
 
     out = []
     for t, te in sorted(envs.TASKS.items()):
@@ -78,7 +79,7 @@ def _leaves(prefix: str, node) -> list[str]:
 
 
 def _keys(group: str, name: str) -> list[str]:
-    from experiments.run import _group_file
+    from pijax.runner.run import _group_file
 
     # the file with the base nodes its defaults list names (configs/algo/_*.yaml)
     raw = OmegaConf.to_container(_group_file(CONFIGS / group / f"{name}.yaml"))
@@ -148,7 +149,7 @@ def out_dir(tmp_path_factory):
 )
 @given(overrides=bad_override())
 def test_any_bad_override_passes_or_is_one_line_exit_2(overrides, out_dir):
-    from experiments import run
+    from pijax.runner import run
 
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
@@ -178,7 +179,7 @@ def _snapshot(folder: pathlib.Path) -> dict:
 def _make_state(folder: pathlib.Path, state: str) -> None:
     import json
 
-    from experiments.rundir import LOCK_NAME
+    from pijax.runner.rundir import LOCK_NAME
 
     if state == "absent":
         return
@@ -210,7 +211,7 @@ _COUNT = [0]
     change=st.sampled_from([[], ["seed=3"], ["algo.noise=[0.1,0.2]"], ["~runs"]]),
 )
 def test_run_dir_states_are_refused_or_kept_intact(state, flags, change, out_dir):
-    from experiments import run
+    from pijax.runner import run
 
     _COUNT[0] += 1
     folder = out_dir.parent / f"state{_COUNT[0]}"

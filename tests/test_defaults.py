@@ -31,11 +31,11 @@ import sys
 
 import jax
 import pytest
+from pijax.experiments.repro import configs
+from pijax.runner import run as runner
+from pijax.runner.registry import ALGORITHMS, TASK_KIND_FOR_FAMILY
 
-import envs
-from experiments import run as runner
-from experiments.registry import ALGORITHMS, TASK_KIND_FOR_FAMILY
-from experiments.repro import configs
+from pijax import envs
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -128,7 +128,7 @@ def _cli(args, out: pathlib.Path, timeout=3000):
         [
             sys.executable,
             "-m",
-            "experiments.run",
+            "pijax.runner.run",
             *args,
             "progress=false",
             f"hydra.run.dir={out}",

@@ -10,8 +10,8 @@ import textwrap
 
 import numpy as np
 import pytest
+from pijax.envs import kinematic
 
-from envs import kinematic
 from pijax import engine, pi2
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -25,7 +25,7 @@ TWO_DEVICES = textwrap.dedent(
     import pijax
     jax.config.update("jax_enable_x64", True)
     import numpy as np
-    from envs import kinematic
+    from pijax.envs import kinematic
     from pijax import engine, pi2
 
     assert len(jax.devices()) == 2, jax.devices()

@@ -21,9 +21,9 @@ from importlib import metadata, util
 
 import pytest
 from packaging.requirements import Requirement
+from pijax.runner import io
 
 import pijax
-from experiments import io
 from pijax import _mujoco
 from pijax import provenance as prov
 

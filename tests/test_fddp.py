@@ -111,7 +111,7 @@ def test_box_fddp_reaches_the_box_ilqr_optimum_from_a_guess():
 
 
 def test_without_a_guess_fddp_is_ilqr():
-    from envs.trajopt_tasks import unicycle
+    from pijax.envs.trajopt_tasks import unicycle
 
     task = unicycle(horizon=40)
     p, sp = task.problem, solver_params()
@@ -135,8 +135,7 @@ def test_initial_states_are_validated():
 
 def test_cart_double_pendulum_twin_equals_mujoco():
     import mujoco
-
-    from envs.trajopt_tasks import cart_double_pendulum, load_model
+    from pijax.envs.trajopt_tasks import cart_double_pendulum, load_model
 
     step = jax.jit(cart_double_pendulum().problem.dynamics)
     model = load_model("cart_double_pendulum")
@@ -153,8 +152,7 @@ def test_cart_double_pendulum_twin_equals_mujoco():
 def _replay(X, U, K):
     """The policy ``u = U + K (x - X)`` in native MuJoCo: states ``[T+1, n]``."""
     import mujoco
-
-    from envs.trajopt_tasks import load_model
+    from pijax.envs.trajopt_tasks import load_model
 
     model = load_model("cart_double_pendulum")
     lo, hi = model.actuator_ctrlrange.T
@@ -171,7 +169,7 @@ def _replay(X, U, K):
 
 @pytest.mark.slow
 def test_cart_double_pendulum_fddp_holds_it_where_ilqr_falls():
-    from envs.trajopt_tasks import cart_double_pendulum
+    from pijax.envs.trajopt_tasks import cart_double_pendulum
 
     task = cart_double_pendulum()  # T = 100, tilt 0.1 rad, zero controls
     p, sp = task.problem, solver_params()

@@ -9,11 +9,11 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
+from pijax.envs import finger
+from pijax.envs.trajopt_tasks import load_model, pendulum
+from pijax.runner import trajopt
 
-import envs
-from envs import finger
-from envs.trajopt_tasks import load_model, pendulum
-from experiments import trajopt
+from pijax import envs
 from pijax.trajopt import (
     CONVERGED,
     Expansion,
@@ -279,7 +279,7 @@ def test_thesis_step_size_reduction_keeps_controls_nonnegative():
 
 
 def test_stick_figure_is_mujocos_kinematics_in_the_thesis_frame():
-    from experiments.finger import _points
+    from pijax.experiments.finger import _points
 
     task = finger.finger_tap()
     m = task.mj_model
@@ -409,7 +409,11 @@ def test_native_fd2_runs_ddp_as_autodiff_does():
 
 
 def test_study_merges_records_and_keeps_the_lowest_J(tmp_path):
-    from experiments.finger import _merge_record, _start_order, multistart_markdown
+    from pijax.experiments.finger import (
+        _merge_record,
+        _start_order,
+        multistart_markdown,
+    )
 
     def rec(algo, start, cost, J, model="A"):
         peaks = dict.fromkeys(finger.TENDONS, 1.0) | {"FDS": 2.0 + start}
@@ -467,9 +471,9 @@ def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
         """
         import jax, jax.numpy as jnp
         jax.config.update("jax_enable_x64", True)
-        import envs
-        from experiments import trajopt
-        from experiments.finger import compose
+        from pijax import envs
+        from pijax.runner import trajopt
+        from pijax.experiments.finger import compose
         from pijax.trajopt import STATUS_NAMES
         cfg = compose("finger_tap", ["task.moment_arms=A",
                       "algo.derivatives=native_fd"])

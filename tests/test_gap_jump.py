@@ -9,9 +9,9 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
+from pijax.envs import gap_jump as gj
+from pijax.envs import gap_jump_model as gm
 
-from envs import gap_jump as gj
-from envs import gap_jump_model as gm
 from pijax.learner import update
 from pijax.pi2 import PI2Config, make_pi2, pi2_params
 

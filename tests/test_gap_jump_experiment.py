@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from envs import gap_jump as gj
-from experiments import gap_jump as xp
+from pijax.envs import gap_jump as gj
+from pijax.experiments import gap_jump as xp
 
 
 def _runs(at_rest: int, fell: int = 0, n: int = 10) -> list[dict]:
@@ -49,7 +48,7 @@ def test_drawn_frames_follow_the_body():
     the body 0.1 m forward moves its (orange) pixels by 0.1 m of the view."""
     import types
 
-    from envs import gap_jump_model as gm
+    from pijax.envs import gap_jump_model as gm
 
     s = gj.GapJumpSettings()
     task = types.SimpleNamespace(model=gm.build_model(s.gap), settings=s)

@@ -10,8 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-
-from experiments.grid import grid_points, point_dirname
+from pijax.runner.grid import grid_points, point_dirname
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SMALL = ["task=reach_1dof", "runs=2", "updates=4", "progress=false", "x64=true"]
@@ -21,7 +20,7 @@ def _cli(*args, cwd, multirun=False):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     flags = ["-m"] if multirun else []
     return subprocess.run(
-        [sys.executable, "-m", "experiments.run", *flags, *SMALL, *args],
+        [sys.executable, "-m", "pijax.runner.run", *flags, *SMALL, *args],
         cwd=cwd,
         env=env,
         capture_output=True,

@@ -12,10 +12,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from omegaconf import OmegaConf
+from pijax.runner import registry
+from pijax.runner.run import CONFIGS, _group_file
 
 import pijax
-from experiments import registry
-from experiments.run import CONFIGS, _group_file
 from pijax.learner import make_batch
 
 N_BASIS = 5

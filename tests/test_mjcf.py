@@ -275,7 +275,7 @@ def test_cost_refuses_in_one_line(arm, kw, match):
 
 
 def _preflight(args, tmp_path, capsys):
-    from experiments import run as runner
+    from pijax.runner import run as runner
 
     x64 = bool(jax.config.jax_enable_x64)
     try:
@@ -322,7 +322,7 @@ def test_cli_refusals_are_one_line_exit_2_and_write_nothing(tmp_path, capsys):
 def _cli(args, out: pathlib.Path):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     r = subprocess.run(
-        [sys.executable, "-m", "experiments.run", *args, "progress=false",
+        [sys.executable, "-m", "pijax.runner.run", *args, "progress=false",
          f"hydra.run.dir={out}"],
         cwd=out.parent, env=env, capture_output=True, text=True, timeout=1200,
     )  # fmt: skip
@@ -374,8 +374,7 @@ def test_pi2_on_a_dmp_over_the_actuators_learns():
     """PI2 on task=mjcf_dmp's task (a DMP per actuator) on gymnasium's reacher:
     the noiseless cost falls; the task's cost is trajectory_cost of the DMP's
     controls, and native mj_step replays them."""
-    import envs
-    from pijax import engine
+    from pijax import engine, envs
     from pijax.pi2 import PI2Config, make_pi2, pi2_params
 
     assets = _gym_assets()

@@ -89,8 +89,8 @@ def test_bad_settings_are_refused():
 
 @pytest.mark.slow
 def test_runner_runs_mppi_closed_loop_on_the_pendulum(tmp_path):
-    from experiments import pi_control as runner
-    from experiments.repro import configs
+    from pijax.experiments.repro import configs
+    from pijax.runner import pi_control as runner
 
     cfg = configs.composed(
         [

@@ -14,8 +14,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from pijax.envs import kinematic
 
-from envs import kinematic
 from pijax import dmp, pi2
 from pijax import learner as learner_lib
 from pijax import task as task_lib
@@ -282,13 +282,12 @@ def test_default_noise_annealing_is_the_labs_linear_schedule():
 
 
 def test_the_config_files_restate_no_pi2_default():
-    """configs/algo/_pi2.yaml is the library's defaults (experiments.schema,
+    """configs/algo/_pi2.yaml is the library's defaults (pijax.runner.schema,
     the untuned noise included since issue 31); pi2.yaml adds nothing,
     pi2_literal.yaml only the literal reading's three deviations."""
     from omegaconf import OmegaConf
-
-    from experiments import schema
-    from experiments.run import CONFIGS
+    from pijax.runner import schema
+    from pijax.runner.run import CONFIGS
 
     node = schema.node("pi2")
     assert node["rollouts"] == 10 and node["reuse"] == 5 and node["anneal"] == "linear"

@@ -7,8 +7,7 @@ import sys
 
 import numpy as np
 import pytest
-
-from experiments import plots, plots_arms
+from pijax.runner import plots, plots_arms
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -145,15 +144,15 @@ def _python(code: str, **env) -> subprocess.CompletedProcess:
 @pytest.mark.slow
 def test_imports_choose_no_backend_and_a_users_choice_stands():
     r = _python(
-        "import os, matplotlib, experiments.plots, experiments.plots_arms, "
-        "experiments.arms, experiments.gap_jump\n"
+        "import os, matplotlib, pijax.runner.plots, pijax.runner.plots_arms, "
+        "pijax.experiments.arms, pijax.experiments.gap_jump\n"
         "assert matplotlib.rcParams._get_backend_or_none() is None\n"
         "assert 'MUJOCO_GL' not in os.environ\n"
-        "assert experiments.plots.plt.get_backend().lower() == 'agg'\n"
+        "assert pijax.runner.plots.plt.get_backend().lower() == 'agg'\n"
     )
     assert r.returncode == 0, r.stderr
     r = _python(
-        "from experiments.plots import plt\nassert plt.get_backend() == 'svg'\n",
+        "from pijax.runner.plots import plt\nassert plt.get_backend() == 'svg'\n",
         MPLBACKEND="svg",
     )
     assert r.returncode == 0, r.stderr
@@ -162,8 +161,8 @@ def test_imports_choose_no_backend_and_a_users_choice_stands():
 def test_compare_beyond_runs_a_pair_with_the_runners_settings():
     """The beyond-the-thesis comparison composes its configs as ``pijax-run``
     does (it once imported a helper that had moved, unnoticed)."""
-    from experiments import compare_beyond
-    from experiments.repro.configs import load
+    from pijax.experiments import compare_beyond
+    from pijax.experiments.repro.configs import load
 
     out = compare_beyond.run_pair("viapoint_ndof", "pibb", {"dof": 2}, 2, 4, 0)
     assert out["runs"] == 2 and out["updates"] == 4

@@ -13,9 +13,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from pijax.runner.registry import get_algorithm
 
-import envs
-from experiments.registry import get_algorithm
+from pijax import envs
 from pijax.enac import enac_direction, make_enac
 from pijax.exploration import most_active_mask, sample_eps
 from pijax.fd import fd_gradient
@@ -343,7 +343,8 @@ def test_sigma_broadcast_matches_sample_eps():
 def test_fast_path_gives_the_reference_estimate(make, score, mode):
     # the same draws (the held sampler equals the expanded one bit for bit) give
     # the same estimate on the [K, N, D, B] path and the held-noise fast path
-    from envs import kinematic
+    from pijax.envs import kinematic
+
     from pijax import enac, fd, gpomdp, reinforce
 
     makers = {

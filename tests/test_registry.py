@@ -9,10 +9,10 @@ each algorithm with one cheap task of its kind.
 import pathlib
 
 import pytest
+from pijax.experiments.repro import configs
+from pijax.runner.registry import ALGORITHMS, TASK_KIND_FOR_FAMILY
 
-import envs
-from experiments.registry import ALGORITHMS, TASK_KIND_FOR_FAMILY
-from experiments.repro import configs
+from pijax import envs
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
@@ -28,7 +28,7 @@ EXTRA_ALGO = {"pi_control": ["task.dynamics=jax"]}
 
 
 def _build(overrides):
-    from experiments.run import build
+    from pijax.runner.run import build
 
     plain = configs.composed(overrides)
     return plain, build(plain)

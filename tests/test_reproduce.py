@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from experiments import reproduce
-from experiments.repro import configs, metrics, tuning
+from pijax.experiments import reproduce
+from pijax.experiments.repro import configs, metrics, tuning
 
 
 @pytest.mark.slow
@@ -33,7 +32,7 @@ def test_fig6_3_table_lists_thesis_numbers_beside_ours(tmp_path):
     )
     text = (tmp_path / "fig6_3" / "summary.md").read_text()
     assert "98000 ± 5000" in text and "128000 ± 2000" in text
-    from experiments.repro import report
+    from pijax.experiments.repro import report
 
     got = res["by_dof"][2]["gpomdp"].final
     assert report.fmt(got.mean(), got.std()) in text

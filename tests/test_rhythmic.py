@@ -13,8 +13,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-import envs
-from pijax import dmp, rhythmic
+from pijax import dmp, envs, rhythmic
 from pijax.task import control_cost, noiseless_cost
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -105,7 +104,7 @@ def test_runner_learns_the_rhythmic_task(tmp_path):
         [
             sys.executable,
             "-m",
-            "experiments.run",
+            "pijax.runner.run",
             "task=rhythmic_viapoint",
             "algo=pi2",
             "runs=2",

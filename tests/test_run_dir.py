@@ -2,8 +2,8 @@
 temp files of live runs kept, multirun jobs in their own folders, recorded and
 all run; every bad input refused up front in one line naming the key.
 
-Most checks call :func:`experiments.run.preflight` (the whole check before
-Hydra writes anything; nothing is compiled) or :mod:`experiments.rundir` in
+Most checks call :func:`pijax.runner.run.preflight` (the whole check before
+Hydra writes anything; nothing is compiled) or :mod:`pijax.runner.rundir` in
 this process; two go through the CLI (two processes into one folder, a
 multirun with a failing job) on the tiniest task and budget.
 """
@@ -28,7 +28,7 @@ TINY = ["task=reach_1dof", "runs=1", "updates=2", "progress=false"]
 
 
 def _preflight(*args) -> tuple[int, list[str]]:
-    from experiments import run
+    from pijax.runner import run
 
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
@@ -46,7 +46,7 @@ def _refused(*args) -> str:
 
 def _finished(folder: pathlib.Path, cfg_overrides=()) -> dict:
     """A folder holding a finished run's metrics.json of the config TINY (+)."""
-    from experiments.repro import configs
+    from pijax.experiments.repro import configs
 
     folder.mkdir(parents=True, exist_ok=True)
     cfg = configs.composed([*TINY, *cfg_overrides])
@@ -80,7 +80,7 @@ HOLDER = textwrap.dedent(
 @pytest.fixture
 def held_dir(tmp_path):
     """A run dir whose lock another (plain Python) process holds."""
-    from experiments import rundir
+    from pijax.runner import rundir
 
     folder = tmp_path / "busy"
     folder.mkdir()
@@ -96,7 +96,7 @@ def held_dir(tmp_path):
 
 
 def test_a_locked_run_dir_is_refused_naming_the_holder(held_dir):
-    from experiments import rundir
+    from pijax.runner import rundir
 
     folder, holder = held_dir
     pid = holder.pid
@@ -110,7 +110,7 @@ def test_a_locked_run_dir_is_refused_naming_the_holder(held_dir):
 
 
 def test_a_stale_lock_of_a_killed_process_is_taken_over(held_dir, capsys):
-    from experiments import rundir
+    from pijax.runner import rundir
 
     folder, holder = held_dir
     pid = holder.pid
@@ -134,16 +134,16 @@ def test_two_processes_into_one_folder_second_exits_2_first_as_alone(tmp_path):
     """Both started together (the issue's case: both exited 0, one's results
     lost): one runs, the other exits 2 with one line, either naming the
     running holder or, had the first finished already, its finished result."""
-    from experiments import policy_search, rundir
-    from experiments.repro import configs
-    from experiments.run import _set_precision, build
+    from pijax.experiments.repro import configs
+    from pijax.runner import policy_search, rundir
+    from pijax.runner.run import _set_precision, build
 
     args = ["task=reach_1dof", "runs=1", "updates=20", "checkpoint_every=2"]
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     folder = tmp_path / "shared"
     procs = {
         seed: subprocess.Popen(
-            [sys.executable, "-m", "experiments.run", *args, f"seed={seed}"]
+            [sys.executable, "-m", "pijax.runner.run", *args, f"seed={seed}"]
             + ["progress=false", f"hydra.run.dir={folder}"],
             cwd=tmp_path,
             env=env,
@@ -222,7 +222,7 @@ def test_a_folder_where_a_result_file_belongs_is_refused(tmp_path, name):
 
 
 def test_overwrite_removes_the_old_results_under_the_lock(tmp_path):
-    from experiments import rundir
+    from pijax.runner import rundir
 
     folder = tmp_path / "old"
     cfg = _finished(folder)
@@ -240,7 +240,7 @@ def test_overwrite_removes_the_old_results_under_the_lock(tmp_path):
 
 
 def test_resume_without_a_checkpoint_starts_afresh_and_says_so(tmp_path, capsys):
-    from experiments import rundir
+    from pijax.runner import rundir
 
     folder = tmp_path / "empty"
     assert _preflight(*TINY, "resume=true", f"hydra.run.dir={folder}")[0] == 0
@@ -253,7 +253,7 @@ def test_resume_without_a_checkpoint_starts_afresh_and_says_so(tmp_path, capsys)
 
 
 def test_temp_files_of_live_processes_are_kept(tmp_path):
-    from experiments import io as pio
+    from pijax.runner import io as pio
 
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
@@ -304,14 +304,14 @@ def test_a_grid_with_a_point_twice_is_refused(tmp_path):
 
 @pytest.mark.slow
 def test_a_multirun_with_a_failing_job_runs_the_others_and_summarizes(tmp_path):
-    from experiments import rundir
+    from pijax.runner import rundir
 
     sweep = tmp_path / "sweep"
     r = subprocess.run(
         [
             sys.executable,
             "-m",
-            "experiments.run",
+            "pijax.runner.run",
             "-m",
             *TINY,
             "checkpoint_every=1",
@@ -396,7 +396,7 @@ def test_documented_options_of_null_defaults_are_accepted(tmp_path, override):
 
 
 def test_any_exception_of_a_constructor_is_a_one_line_refusal(tmp_path, monkeypatch):
-    import envs
+    from pijax import envs
 
     entry = envs.TASKS["reach_1dof"]
 
@@ -429,9 +429,9 @@ def test_other_config_trees_and_grids_are_checked_before_hydra(tmp_path):
 def test_a_flipped_byte_in_a_checkpoint_is_refused_in_preflight(tmp_path):
     import zipfile
 
-    from experiments import io as pio
-    from experiments import policy_search
-    from experiments.repro import configs
+    from pijax.experiments.repro import configs
+    from pijax.runner import io as pio
+    from pijax.runner import policy_search
 
     cfg = configs.composed([*TINY, "resume=true"])
     folder = tmp_path / "run"

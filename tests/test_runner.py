@@ -9,8 +9,7 @@ import sys
 import numpy as np
 import pytest
 from omegaconf import OmegaConf
-
-from experiments.repro import configs
+from pijax.experiments.repro import configs
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -18,7 +17,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 def _cli(*args, cwd):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     return subprocess.run(
-        [sys.executable, "-m", "experiments.run", *args],
+        [sys.executable, "-m", "pijax.runner.run", *args],
         cwd=cwd,
         env=env,
         capture_output=True,
@@ -99,8 +98,9 @@ def test_impossible_settings_fail_before_any_work(tmp_path, override, match):
 
 
 def test_registry_lookup_errors_list_names():
-    import envs
-    from experiments.registry import get_algorithm
+    from pijax.runner.registry import get_algorithm
+
+    from pijax import envs
 
     with pytest.raises(ValueError, match="reach_1dof"):
         envs.get_task_entry("nope")
@@ -109,8 +109,8 @@ def test_registry_lookup_errors_list_names():
 
 
 def _run_inprocess(overrides, out_dir):
-    from experiments import policy_search
-    from experiments.run import build
+    from pijax.runner import policy_search
+    from pijax.runner.run import build
 
     cfg = _compose(overrides)
     family, task, learner, params = build(cfg)
@@ -120,7 +120,7 @@ def _run_inprocess(overrides, out_dir):
 
 
 def test_same_seed_gives_identical_metrics_and_resume_continues_exactly(tmp_path):
-    from experiments.policy_search import Interrupted
+    from pijax.runner.policy_search import Interrupted
 
     full = _run_inprocess(SMALL, tmp_path / "a")
     again = _run_inprocess(SMALL, tmp_path / "b")
@@ -186,7 +186,7 @@ def test_a_mismatched_mujoco_mjx_install_is_refused_in_one_line(tmp_path):
         [
             sys.executable,
             "-m",
-            "experiments.run",
+            "pijax.runner.run",
             "task=pendulum",
             "algo=ilqr",
             f"hydra.run.dir={out}",

@@ -17,8 +17,7 @@ import sys
 
 import numpy as np
 import pytest
-
-from experiments.repro import configs
+from pijax.experiments.repro import configs
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -28,7 +27,7 @@ def _cli(*args, cwd, umask=None):
     old = os.umask(umask) if umask is not None else None  # the child inherits it
     try:
         return subprocess.run(
-            [sys.executable, "-m", "experiments.run", *args],
+            [sys.executable, "-m", "pijax.runner.run", *args],
             cwd=cwd,
             env=env,
             capture_output=True,
@@ -58,7 +57,7 @@ class _Result:
 
 def _main(*args, cwd, monkeypatch, capsys):
     """``pijax-run *args`` in this process (for commands refused before Hydra)."""
-    from experiments import run
+    from pijax.runner import run
 
     monkeypatch.chdir(cwd)
     monkeypatch.setattr(sys, "argv", ["pijax-run", *args])
@@ -118,7 +117,7 @@ def test_rejected_multirun_writes_nothing_anywhere(tmp_path, monkeypatch, capsys
 
 
 def test_native_physics_reports_unstable_rollouts_as_nan(tmp_path, monkeypatch, capfd):
-    from envs import physics
+    from pijax.envs import physics
 
     monkeypatch.chdir(tmp_path)
     m = physics.load_model("phantom3.xml")
@@ -143,7 +142,7 @@ def test_native_physics_reports_unstable_rollouts_as_nan(tmp_path, monkeypatch, 
 
 def test_resets_and_non_finite_states_mark_a_rollout_unstable():
     # a reset in the middle of a roll-out: time goes back to 0, state is finite
-    from envs.physics import unstable_rollouts
+    from pijax.envs.physics import unstable_rollouts
 
     dt = 0.01
     time = np.tile((np.arange(6) + 1) * dt, (3, 1))
@@ -159,7 +158,7 @@ def test_resets_and_non_finite_states_mark_a_rollout_unstable():
 
 
 def test_models_load_from_the_package_not_the_working_directory(tmp_path, monkeypatch):
-    from envs import physics
+    from pijax.envs import physics
 
     (tmp_path / "phantom3.xml").write_text("<mujoco><worldbody/></mujoco>")
     monkeypatch.chdir(tmp_path)
@@ -197,7 +196,7 @@ def test_models_load_from_the_package_not_the_working_directory(tmp_path, monkey
     ],
 )
 def test_wrong_types_and_unknown_keys_are_refused(override, match):
-    from experiments.run import check_config
+    from pijax.runner.run import check_config
 
     cfg = _compose([override])
     with pytest.raises(ValueError, match=match):
@@ -208,7 +207,7 @@ def test_wrong_types_and_unknown_keys_are_refused(override, match):
 
 
 def test_memory_guard_refuses_before_building_with_the_estimate():
-    from experiments.run import build
+    from pijax.runner.run import build
 
     cfg = _compose(["task.dof=1000000"])
     with pytest.raises(ValueError, match=r"estimated memory 1\.2e\+03 GB"):
@@ -239,7 +238,7 @@ def test_memory_guard_refuses_before_building_with_the_estimate():
 
 
 def _checkpoint(path, cfg):
-    from experiments import io, policy_search
+    from pijax.runner import io, policy_search
 
     hashed = policy_search.hashed_config(cfg)
     io.save_pytree(
@@ -262,7 +261,7 @@ def _checkpoint(path, cfg):
     ],
 )
 def test_bad_checkpoints_are_one_line_errors(tmp_path, content, match):
-    from experiments import policy_search
+    from pijax.runner import policy_search
 
     cfg = _compose(["task=reach_1dof", "runs=2", "resume=true"])
     path = tmp_path / policy_search.CHECKPOINT
@@ -279,7 +278,7 @@ def test_bad_checkpoints_are_one_line_errors(tmp_path, content, match):
 
 
 def test_resume_with_another_config_names_the_differences(tmp_path):
-    from experiments import policy_search
+    from pijax.runner import policy_search
 
     cfg = _compose(["task=reach_1dof", "runs=2", "updates=6", "resume=true"])
     _checkpoint(tmp_path / policy_search.CHECKPOINT, cfg)
@@ -290,7 +289,7 @@ def test_resume_with_another_config_names_the_differences(tmp_path):
 
 
 def test_run_dir_must_be_a_writable_directory(tmp_path, monkeypatch):
-    from experiments.run import check_out_dir
+    from pijax.runner.run import check_out_dir
 
     (tmp_path / "file").write_text("x")
     with pytest.raises(ValueError, match="not a directory"):
@@ -305,7 +304,7 @@ def test_run_dir_must_be_a_writable_directory(tmp_path, monkeypatch):
 
 
 def test_cli_refuses_a_truncated_checkpoint_in_one_line(tmp_path, monkeypatch, capsys):
-    from experiments import policy_search
+    from pijax.runner import policy_search
 
     run = tmp_path / "run"
     run.mkdir()
@@ -326,7 +325,7 @@ def test_cli_refuses_a_truncated_checkpoint_in_one_line(tmp_path, monkeypatch, c
 
 
 def test_orphaned_temp_files_are_removed(tmp_path):
-    from experiments import io
+    from pijax.runner import io
 
     orphans = [".checkpoint.npz.k3j_x9.tmp", ".metrics.json.abc123.tmp"]
     keep = ["metrics.json", ".hydra", "notes.tmp"]
@@ -339,7 +338,7 @@ def test_orphaned_temp_files_are_removed(tmp_path):
 
 @pytest.mark.parametrize("umask,mode", [(0o022, 0o644), (0o077, 0o600), (0, 0o666)])
 def test_files_honour_the_umask(tmp_path, umask, mode):
-    from experiments import io
+    from pijax.runner import io
 
     old = os.umask(umask)
     try:
@@ -352,7 +351,7 @@ def test_files_honour_the_umask(tmp_path, umask, mode):
 
 
 def test_metrics_are_strict_json_with_non_finite_flagged(tmp_path):
-    from experiments import io
+    from pijax.runner import io
 
     io.write_json(
         tmp_path / "m.json",
@@ -389,8 +388,8 @@ class _NanTask:
 
 
 def test_all_nan_and_diverged_runs_are_flagged(tmp_path):
-    from experiments import policy_search
-    from experiments.run import EXIT_ALL_NAN, EXIT_DIVERGED, build, exit_code
+    from pijax.runner import policy_search
+    from pijax.runner.run import EXIT_ALL_NAN, EXIT_DIVERGED, build, exit_code
 
     cfg = _compose(SMALL_RUN)
     _, task, learner, params = build(cfg)
@@ -426,7 +425,7 @@ def test_cli_diverging_run_exits_4_with_strict_json_and_umask(tmp_path):
 
 
 def test_make_task_refuses_unknown_keys_but_keeps_real_type_errors(monkeypatch):
-    import envs
+    from pijax import envs
 
     with pytest.raises(ValueError, match="'reach_1dof': unknown key task.nope"):
         envs.make_task("reach_1dof", nope=1)
@@ -442,7 +441,7 @@ def test_make_task_refuses_unknown_keys_but_keeps_real_type_errors(monkeypatch):
 
 
 def test_mjx_import_notices_stay_off_stdout():
-    code = "import envs.physics, envs.trajopt_tasks; from mujoco import mjx"
+    code = "import pijax.envs.physics, pijax.envs.trajopt_tasks; from mujoco import mjx"
     r = subprocess.run(
         [sys.executable, "-c", code],
         cwd=ROOT,

@@ -3,7 +3,7 @@
 The library states each default (``SolverConfig``, ``solver_params``,
 ``PIControlConfig``, ``pi_control_params``, ``ITERATIONS``, ``MPPIConfig``,
 ``mppi_params``); ``configs/algo/_<base>.yaml`` is generated from them
-(:mod:`experiments.schema`) and the algorithm files restate only deviations.
+(:mod:`pijax.runner.schema`) and the algorithm files restate only deviations.
 """
 
 from __future__ import annotations
@@ -12,18 +12,17 @@ import dataclasses
 
 import pytest
 from omegaconf import OmegaConf
-
-from experiments import schema
-from experiments import trajopt as trajopt_runner
-from experiments.repro import configs
-from experiments.run import CONFIGS
+from pijax.experiments.repro import configs
+from pijax.runner import schema
+from pijax.runner import trajopt as trajopt_runner
+from pijax.runner.run import CONFIGS
 
 BASES = {"ilqr": "solver", "ilqg": "solver", "ddp": "solver", "sddp": "solver"}
 BASES.update({"pi_control": "pi_control", "mppi": "mppi"})
 
 
 def test_generated_base_files_are_current():
-    assert schema.stale() == [], "run: python -m experiments.schema"
+    assert schema.stale() == [], "run: python -m pijax.runner.schema"
     assert schema.main(["--check"]) == 0
 
 
@@ -74,7 +73,8 @@ def test_the_runner_forwards_the_solver_defaults_unchanged():
 
 
 def test_the_runner_forwards_pi_control_and_mppi_deviations_only():
-    from experiments import pi_control as runner
+    from pijax.runner import pi_control as runner
+
     from pijax import mppi
     from pijax import pi_control as pc
 

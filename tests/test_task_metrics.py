@@ -5,7 +5,7 @@ without editing this file:
 
 * every registered task, built from its config, reports finite numbers of its
   own for its initial motion (cheap: no learning, no solver);
-* the runner, in-process as ``python -m experiments.run task=X`` runs it (minus
+* the runner, in-process as ``python -m pijax.runner.run task=X`` runs it (minus
   Hydra's run dir) with tiny settings, writes them as ``task_metrics``. By
   default for one episodic and one trajopt task
   (each kind has one code path from ``task.metrics`` to ``metrics.json``;
@@ -24,12 +24,12 @@ import jax
 import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
+from pijax.envs import arms, kinematic
+from pijax.runner import policy_search, task_metrics, trajopt
+from pijax.runner.run import _plain, build
+from pijax.runner.task_metrics import summarise
 
-import envs
-from envs import arms, kinematic
-from experiments import policy_search, task_metrics, trajopt
-from experiments.run import _plain, build
-from experiments.task_metrics import summarise
+from pijax import envs
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CHEAPEST = {"episodic": "reach_1dof", "trajopt": "unicycle"}  # to compile, per kind

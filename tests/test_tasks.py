@@ -7,10 +7,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from pijax.envs import kinematic
 
-import envs
-from envs import kinematic
-from pijax import dmp
+from pijax import dmp, envs
 from pijax.task import noiseless_cost
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

@@ -6,9 +6,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from omegaconf import OmegaConf
+from pijax.envs.trajopt_tasks import cartpole, pendulum
+from pijax.runner import trajopt
 
-from envs.trajopt_tasks import cartpole, pendulum
-from experiments import trajopt
 from pijax.trajopt import (
     CONVERGED,
     MAX_ITERATIONS,

@@ -8,9 +8,9 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
+from pijax.envs.trajopt_tasks import pendulum, unicycle
+from pijax.runner.trajopt import settings
 
-from envs.trajopt_tasks import pendulum, unicycle
-from experiments.trajopt import settings
 from pijax.trajopt import (
     CONVERGED,
     DEFAULT_TOLERANCES,
@@ -795,8 +795,8 @@ def test_stepwise_expansion_pass_equals_the_pass_on_stored_derivatives():
 
 
 def test_model_based_algorithms_default_to_float64():
-    from experiments.repro.configs import composed
-    from experiments.trajopt import float64
+    from pijax.experiments.repro.configs import composed
+    from pijax.runner.trajopt import float64
 
     for name in ("ilqr", "ilqg", "ddp", "sddp"):
         algo = composed(["task=pendulum", f"algo={name}"])["algo"]

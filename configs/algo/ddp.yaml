@@ -1,6 +1,6 @@
 # DDP: second-order dynamics terms (thesis eq. 2.92 with eqs 2.44-2.46).
 # Every setting is the library's: configs/algo/_solver.yaml, generated from
-# pijax.trajopt.SolverConfig and solver_params (python -m experiments.schema).
+# pijax.trajopt.SolverConfig and solver_params (python -m pijax.runner.schema).
 # Defaults worth knowing: derivatives=auto (autodiff for pure-JAX dynamics; on
 # an MJX task on CPU MuJoCo's finite differences, native_fd for ilqr/ilqg and
 # native_fd2 for ddp/sddp; mjx_autodiff on an accelerator or an RK4 model),

@@ -1,7 +1,7 @@
 # Finite-difference gradient by regression on parameter perturbations, thesis 5.1.
 # noise and lr: these defaults, or the values tuned per task in
 # configs/tuned/fd_<task>.yaml (viapoint_ndof per DOF count), as the thesis tuned both per algorithm
-# and task (6.4). Redo the tuning: python -m experiments.reproduce tune, or
+# and task (6.4). Redo the tuning: python -m pijax.experiments.reproduce tune, or
 # pijax-run -m +sweep=tune_viapoint algo=fd.
 name: fd
 rollouts: 15            # K new rollouts per update (thesis: 15)

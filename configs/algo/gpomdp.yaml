@@ -1,7 +1,7 @@
 # GPOMDP / policy-gradient theorem, time-dependent optimal baseline, eqs 5.10-5.13.
 # noise and lr: these defaults, or the values tuned per task in
 # configs/tuned/gpomdp_<task>.yaml (viapoint_ndof per DOF count), as the thesis tuned both per algorithm
-# and task (6.4). Redo the tuning: python -m experiments.reproduce tune, or
+# and task (6.4). Redo the tuning: python -m pijax.experiments.reproduce tune, or
 # pijax-run -m +sweep=tune_viapoint algo=gpomdp.
 name: gpomdp
 rollouts: 15            # K new rollouts per update (thesis: 15)

@@ -8,7 +8,7 @@
 #
 # Each job writes metrics.json under multirun/tune/<task>/<algo>/<overrides>.
 # The same grid (the algo.* entries below, the one source) runs vmapped in one
-# call, with common random numbers: python -m experiments.reproduce tune.
+# call, with common random numbers: python -m pijax.experiments.reproduce tune.
 # PI2 and PoWER have their own grids: tune_viapoint_pi2, tune_viapoint_power.
 defaults:
   - override /task: viapoint_1dof

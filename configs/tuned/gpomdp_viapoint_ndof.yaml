@@ -1,7 +1,7 @@
 # @package algo
 # gpomdp on viapoint_ndof: tuned values, applied through the root config's
 # defaults list (optional tuned: ${algo}_${task}); command-line overrides win.
-# WRITTEN by `python -m experiments.repro.tune_all --configs` from
+# WRITTEN by `python -m pijax.experiments.repro.tune_all --configs` from
 # results/tuning/viapoint_ndof*_gpomdp.json (rule: results/tuning/README.md).
 per_dof:  # by task.dof; other DOF counts take the 10-DOF values
   dof2: {noise: 0.01, lr: 1.0e-05}

@@ -1,6 +1,6 @@
 # @package algo
 # pi2 on reach_1dof: tuned values, applied through the root config's
 # defaults list (optional tuned: ${algo}_${task}); command-line overrides win.
-# WRITTEN by `python -m experiments.repro.tune_all --configs` from
+# WRITTEN by `python -m pijax.experiments.repro.tune_all --configs` from
 # results/tuning/reach_1dof*_pi2.json (rule: results/tuning/README.md).
 noise: 1.0

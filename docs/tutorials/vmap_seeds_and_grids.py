@@ -26,8 +26,8 @@
 import jax
 import matplotlib.pyplot as plt
 import numpy as np
+from pijax.envs.kinematic import viapoint_ndof
 
-from envs.kinematic import viapoint_ndof
 from pijax import PI2Config, make_pi2, make_run, pi2_params, run_batched, stack_params
 from pijax.engine import run_keys
 

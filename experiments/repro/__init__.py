@@ -1,4 +1,4 @@
-"""Pieces of ``python -m experiments.reproduce`` (thesis section 6.4).
+"""Pieces of ``python -m pijax.experiments.reproduce`` (thesis section 6.4).
 
 ``configs`` (Hydra compose of task and algorithm configs, the tuning grids),
 ``optimum`` (the exact optimum of a noiseless cost), ``metrics`` (roll-outs to

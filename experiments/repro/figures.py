@@ -3,7 +3,7 @@ roll-outs) beside a log-cost panel, with the exact optimum of the noiseless
 cost as a reference line.
 
 Every algorithm has one colour and line style in every figure
-(:data:`experiments.plots.ALGO_STYLES`), so curves and trajectories that lie
+(:data:`pijax.runner.plots.ALGO_STYLES`), so curves and trajectories that lie
 on top of each other (Fig. 6.1a,b: "the different algorithms are essentially
 indistinguishable") still show one legend entry per visible line. A curve
 that diverges is cut at the top of the axis (1.05x the initial cost) and
@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
-
-from experiments import plots
+from pijax.runner import plots
 
 LABELS = {
     a: plots.ALGO_LABELS[a]

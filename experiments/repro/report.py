@@ -5,10 +5,9 @@ from __future__ import annotations
 import pathlib
 
 import numpy as np
-
-from experiments import io
-from experiments.repro import metrics
-from experiments.repro.figures import LABELS
+from pijax.experiments.repro import metrics
+from pijax.experiments.repro.figures import LABELS
+from pijax.runner import io
 
 # thesis 6.4.3 table: final cost mean, std for 2, 10, 50 DOF
 THESIS_TABLE = {

@@ -5,10 +5,10 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from pijax.experiments.repro import configs
+from pijax.runner.registry import get_algorithm
 
-import envs
-from experiments.registry import get_algorithm
-from experiments.repro import configs
+from pijax import envs
 from pijax.engine import run_batched
 
 

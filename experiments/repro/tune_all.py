@@ -1,6 +1,6 @@
-"""``python -m experiments.repro.tune_all TASK [overrides] [--algos a,b]``: tune
+"""``python -m pijax.experiments.repro.tune_all TASK [overrides] [--algos a,b]``: tune
 every algorithm (or those listed) on one task by the rule of
-:mod:`experiments.repro.tuning` (the grids of ``configs/sweep``, widened where
+:mod:`pijax.experiments.repro.tuning` (the grids of ``configs/sweep``, widened where
 the chosen value sits on an edge), write
 ``results/tuning/<task>[_dof<d>]_<algo>.json`` and print the values to put in
 ``configs/tuned/<algo>_<task>.yaml``. ``--readme`` rewrites
@@ -13,9 +13,10 @@ import json
 import pathlib
 import sys
 
+from pijax.experiments.repro import report, tuning
+from pijax.runner import io
+
 import pijax  # noqa: F401  (XLA flags first)
-from experiments import io
-from experiments.repro import report, tuning
 
 ALGOS = ("reinforce", "gpomdp", "enac", "fd", "power", "pi2", "pi2_literal")
 NAMES = ("noise", "lr", "lam")
@@ -26,7 +27,8 @@ def write_readme(out=pathlib.Path("results/tuning")) -> None:
     lines = [
         "# Tuning on the final cost (preset lab2010)",
         "",
-        "`python -m experiments.repro.tune_all <task> [task.dof=d] [--algos ...]`.",
+        "`python -m pijax.experiments.repro.tune_all <task> [task.dof=d]"
+        " [--algos ...]`.",
         "The rule, fixed before looking at any outcome (issue 29; code:",
         "`experiments/repro/tuning.py`):",
         "",
@@ -73,7 +75,7 @@ TUNED = pathlib.Path(__file__).resolve().parents[2] / "configs" / "tuned"
 HEADER = """# @package algo
 # {algo} on {task}: tuned values, applied through the root config's
 # defaults list (optional tuned: ${{algo}}_${{task}}); command-line overrides win.
-# WRITTEN by `python -m experiments.repro.tune_all --configs` from
+# WRITTEN by `python -m pijax.experiments.repro.tune_all --configs` from
 # results/tuning/{task}*_{algo}.json (rule: results/tuning/README.md).
 """
 

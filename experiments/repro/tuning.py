@@ -29,10 +29,10 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from pijax.experiments.repro import configs, metrics
+from pijax.runner.registry import get_algorithm
 
-import envs
-from experiments.registry import get_algorithm
-from experiments.repro import configs, metrics
+from pijax import envs
 from pijax.engine import run_batched, stack_params
 
 TUNE_RUNS = 3

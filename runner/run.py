@@ -3,7 +3,7 @@
 Usage::
 
     pijax-run task=viapoint_ndof task.dof=10 algo=pi2 runs=10 updates=300 seed=0
-    python -m experiments.run task=reach_1dof algo=pi2 hydra.run.dir=out/reach
+    python -m pijax.runner.run task=reach_1dof algo=pi2 hydra.run.dir=out/reach
     pijax-run -m task.dof=2,10,50          # a sweep (Hydra multirun)
 
 Results go to Hydra's run dir (``outputs/<task>/<algo>/<overrides>`` unless
@@ -17,7 +17,7 @@ Every job of a command is checked before Hydra writes anything (its
 against the config files, the library's own settings (by building the task and
 the algorithm, which compiles nothing), the memory estimate, the run dir (not
 locked by another process, no result this run would destroy:
-:mod:`experiments.rundir`), the job folders of a multirun (all different) and
+:mod:`pijax.runner.rundir`), the job folders of a multirun (all different) and
 a checkpoint to resume. A rejected command writes nothing and exits with
 :data:`EXIT_BAD_INPUT` after one line on stderr. Then every job's folder is
 locked (:func:`_claim`) before Hydra writes into it. Exit codes: 0 success,
@@ -123,7 +123,7 @@ def _defaults(task_name: str, algo_name: str) -> dict:
 def _group_file(path: pathlib.Path):
     """A group's config file with its defaults list applied: the base nodes it
     names in its own group (``configs/algo/_solver.yaml``, generated from the
-    library by :mod:`experiments.schema`) under the file's own keys. Entries
+    library by :mod:`pijax.runner.schema`) under the file's own keys. Entries
     that choose another group's option (a task's ``override /algo...``) only
     pick the algorithm and add no keys here."""
     cfg = OmegaConf.load(path)
@@ -253,8 +253,9 @@ def check_config(cfg: dict, choices: dict | None = None) -> dict:
     Raises:
         ValueError: one line naming the key and what it must be.
     """
-    import envs
-    from experiments.registry import get_algorithm
+    from pijax.runner.registry import get_algorithm
+
+    from pijax import envs
 
     for group in ("task", "algo"):
         if not isinstance(cfg.get(group), dict) or "name" not in cfg[group]:
@@ -324,9 +325,10 @@ def build(cfg: dict):
     Returns:
         ``(family, task, algorithm_object, params)``.
     """
-    import envs
-    from experiments import policy_search
-    from experiments.registry import TASK_KIND_FOR_FAMILY, get_algorithm
+    from pijax.runner import policy_search
+    from pijax.runner.registry import TASK_KIND_FOR_FAMILY, get_algorithm
+
+    from pijax import envs
 
     cfg = check_config(cfg)
     task_name, algo_name = cfg["task"]["name"], cfg["algo"]["name"]
@@ -371,10 +373,10 @@ def _check_trajopt_memory(cfg: dict, problem) -> int:
     size at once; ``pi_control``: ``samples`` trajectories. Times 4 for the
     temporaries, times the horizon and the bytes of a number.
     """
-    from experiments import policy_search
+    from pijax.runner import policy_search
 
     n, m, T = problem.n_state, problem.n_control, problem.horizon
-    from experiments.trajopt import float64
+    from pijax.runner.trajopt import float64
 
     algo = cfg["algo"]
     itemsize = 8 if float64(cfg) else 4
@@ -422,7 +424,7 @@ def validate_job(cfg: dict, out_dir, choices: dict | None = None):
     Returns:
         The output of :func:`build`.
     """
-    from experiments import policy_search, rundir
+    from pijax.runner import policy_search, rundir
 
     check_config(cfg, choices)
     rundir.probe(out_dir)  # before building: a busy folder is refused at once
@@ -437,13 +439,13 @@ def validate_job(cfg: dict, out_dir, choices: dict | None = None):
 
 
 def check_run_dir(cfg: dict, out_dir) -> str:
-    """The run dir's checks (:mod:`experiments.rundir`): writable, not locked by
+    """The run dir's checks (:mod:`pijax.runner.rundir`): writable, not locked by
     another process, no result this run would destroy. Writes nothing.
 
     Returns:
-        The state of :func:`experiments.rundir.check_state`.
+        The state of :func:`pijax.runner.rundir.check_state`.
     """
-    from experiments import rundir
+    from pijax.runner import rundir
 
     check_out_dir(out_dir)
     rundir.probe(out_dir)
@@ -489,8 +491,9 @@ def _job_overrides(args, config_name: str, extra: list[str]):
 
 
 def _check_choice(group: str, name) -> None:
-    import envs
-    from experiments.registry import ALGORITHMS
+    from pijax.runner.registry import ALGORITHMS
+
+    from pijax import envs
 
     names = envs.TASKS if group == "task" else ALGORITHMS
     have = sorted(n for n in names if (CONFIGS / group / f"{n}.yaml").is_file())
@@ -616,7 +619,7 @@ def preflight(argv: list[str]) -> int:
                 plain = _plain(cfg)
                 _JOBS.append((out, plain, list(overrides)))
                 if plain.get("grid"):  # every point, before Hydra writes the run dir
-                    from experiments import grid
+                    from pijax.runner import grid
 
                     check_run_dir(plain, out)
                     _set_precision(plain)
@@ -643,7 +646,7 @@ def _key(plain: dict) -> str:
     have the wrong dtype, so other processes build their jobs again."""
     import os
 
-    from experiments import io
+    from pijax.runner import io
 
     return f"{os.getpid()}:{io.config_text(plain)}"
 
@@ -656,7 +659,7 @@ def run(cfg: DictConfig, built=None) -> dict:
 
     ``built`` is the output of :func:`build` when the caller validated already.
     """
-    from experiments import io
+    from pijax.runner import io
 
     out_dir = pathlib.Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -664,7 +667,7 @@ def run(cfg: DictConfig, built=None) -> dict:
     plain = _plain(cfg)
     family, task, obj, params = built if built is not None else build(plain)
     if family == "policy_search":
-        from experiments import policy_search
+        from pijax.runner import policy_search
 
         metrics = policy_search.run(plain, out_dir, task, obj, params)
         log.info(
@@ -678,8 +681,8 @@ def run(cfg: DictConfig, built=None) -> dict:
             out_dir,
         )
         return metrics
-    from experiments import trajopt
-    from experiments.registry import get_algorithm
+    from pijax.runner import trajopt
+    from pijax.runner.registry import get_algorithm
 
     custom = get_algorithm(plain["algo"]["name"]).run
     return (custom or trajopt.run)(cfg, out_dir)
@@ -731,15 +734,15 @@ def _run_job(cfg: DictConfig, out_dir) -> tuple[str, str]:
     Bad input and interruptions are statuses (printed by the caller); an
     unexpected exception propagates.
     """
-    from experiments import rundir
-    from experiments.policy_search import Interrupted
+    from pijax.runner import rundir
+    from pijax.runner.policy_search import Interrupted
 
     plain = _plain(cfg)
     _set_precision(plain)  # before any array is made (joblib workers build here)
     try:  # bad input fails here, before any compilation, with a one-line message
         rundir.open_run(plain, out_dir)
         if plain.get("grid"):  # +grid.algo.noise=[..]: one vmapped call (grid.py)
-            from experiments import grid
+            from pijax.runner import grid
 
             grid.main(cfg)
             return "ok", ""
@@ -764,8 +767,7 @@ def _run_job(cfg: DictConfig, out_dir) -> tuple[str, str]:
 @hydra.main(version_base=None, config_path="../configs", config_name="config")
 def _hydra_main(cfg: DictConfig):
     from hydra.types import RunMode
-
-    from experiments import policy_search, rundir
+    from pijax.runner import policy_search, rundir
 
     hc = hydra.core.hydra_config.HydraConfig.get()
     out_dir = hc.runtime.output_dir
@@ -801,8 +803,8 @@ def _hydra_main(cfg: DictConfig):
 
 
 def _record(hc, out_dir, status: str, message: str) -> None:
-    """This job's line in the sweep's summary (:func:`experiments.rundir.record`)."""
-    from experiments import rundir
+    """This job's line in the sweep's summary (:func:`pijax.runner.rundir.record`)."""
+    from pijax.runner import rundir
 
     rundir.record(
         pathlib.Path(str(hc.sweep.dir)),
@@ -826,8 +828,8 @@ def exit_code(statuses) -> int:
 
 def _claim(jobs) -> None:
     """Lock and prepare every job's folder before Hydra writes into any
-    (:func:`experiments.rundir.open_run`); ``ValueError`` if one is taken."""
-    from experiments import rundir
+    (:func:`pijax.runner.rundir.open_run`); ``ValueError`` if one is taken."""
+    from pijax.runner import rundir
 
     created, states = [], []
     try:  # every folder locked and checked before any is changed
@@ -849,7 +851,7 @@ def _claim(jobs) -> None:
 def _sweep_code(sweep_id: str) -> int:
     """The exit code of a finished multirun, from its summary; one line on
     stderr when some job did not succeed."""
-    from experiments import rundir
+    from pijax.runner import rundir
 
     sweep_dir = _MULTIRUN[1]
     entries = {
@@ -874,7 +876,7 @@ def main() -> None:
     import atexit
     import datetime
 
-    from experiments import rundir
+    from pijax.runner import rundir
 
     code = preflight(sys.argv[1:])
     if code:

@@ -3,7 +3,7 @@
 Figures are written to files. The first figure drawn here selects matplotlib's
 Agg (file) backend unless the user chose one (``MPLBACKEND``, a matplotlibrc,
 or ``matplotlib.use`` before); importing this module changes nothing.
-``from experiments.plots import plt`` gives pyplot with that choice made.
+``from pijax.runner.plots import plt`` gives pyplot with that choice made.
 
 Curves that may overlap (several algorithms converging to the same motion)
 get distinct colours, dash patterns and widths (:func:`line_style`), drawn
@@ -70,7 +70,7 @@ def pyplot():
 
 
 def __getattr__(name: str):
-    if name == "plt":  # ``from experiments.plots import plt``
+    if name == "plt":  # ``from pijax.runner.plots import plt``
         return pyplot()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
@@ -114,7 +114,7 @@ def band(curve: dict, log: bool) -> tuple[np.ndarray, np.ndarray]:
 
 def save_figure(fig, path) -> None:
     """Save a figure atomically and close it."""
-    from experiments.io import _atomic_write  # temp name, umask, cleanup: one place
+    from pijax.runner.io import _atomic_write  # temp name, umask, cleanup: one place
 
     path = pathlib.Path(path)
     fmt = path.suffix.lstrip(".") or "png"
@@ -267,7 +267,7 @@ def _plot_planar_arm(path, described, title):
 
 
 def _plot_arm_gains(path, described, title):
-    from experiments import plots_arms  # arm tasks: joints and gain schedules
+    from pijax.runner import plots_arms  # arm tasks: joints and gain schedules
 
     return plots_arms.plot_arm_gains(path, described, title)
 

@@ -2,8 +2,8 @@
 
 Usage::
 
-    python -m experiments.run task=reach_1dof +grid.algo.noise=[0.01,0.03,0.1,0.3]
-    python -m experiments.run +grid.algo.noise=[0.01,0.1] +grid.algo.h=[5,10]  # 2 x 2
+    python -m pijax.runner.run task=reach_1dof +grid.algo.noise=[0.01,0.03,0.1,0.3]
+    python -m pijax.runner.run +grid.algo.noise=[0.01,0.1] +grid.algo.h=[5,10]  # 2 x 2
 
 A Hydra multirun (``-m algo.noise=0.01,0.03,...``) compiles and runs every
 point on its own. The settings that only change the learner's params pytree
@@ -12,7 +12,7 @@ here all points run in one call of :func:`pijax.engine.run_batched` with
 ``grid=True`` (vmapped over the stacked params; every point sees the same
 initial parameters and exploration keys). Each point's outputs are those of a
 single run (``metrics.json``, ``result.npz``, plots, written by
-:func:`experiments.policy_search.write_results`), in a subfolder of the run
+:func:`pijax.runner.policy_search.write_results`), in a subfolder of the run
 dir named as the equivalent multirun names that point's job (its
 ``override_dirname``, e.g. ``algo.noise=0.01,runs=4``), plus ``grid.json``
 listing the points and their folders.
@@ -35,8 +35,8 @@ from typing import Any
 import jax
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
+from pijax.runner import io
 
-from experiments import io
 from pijax import engine
 
 log = logging.getLogger(__name__)
@@ -126,7 +126,7 @@ def prepare(cfg: DictConfig):
     Raises:
         ValueError: bad grid (see module doc), before any compilation.
     """
-    from experiments.run import _plain, build
+    from pijax.runner.run import _plain, build
 
     grid = OmegaConf.to_container(cfg.grid, resolve=True)
     if not isinstance(grid, dict) or not grid:
@@ -197,7 +197,7 @@ def run(cfg: DictConfig, out_dir: pathlib.Path, prepared=None) -> list[dict[str,
     Returns:
         The metrics of each point, in the order of :func:`grid_points`.
     """
-    from experiments import policy_search
+    from pijax.runner import policy_search
 
     keys, points, plains, task, learner, stacked = prepared or prepare(cfg)
     base = plains[0]
@@ -237,7 +237,7 @@ def run(cfg: DictConfig, out_dir: pathlib.Path, prepared=None) -> list[dict[str,
 
 
 def main(cfg: DictConfig) -> None:
-    """The runner's entry for ``+grid.*`` overrides (called by experiments.run,
+    """The runner's entry for ``+grid.*`` overrides (called by pijax.runner.run,
     which holds the run dir's lock and turns a ``ValueError`` into exit 2)."""
     import hydra
 

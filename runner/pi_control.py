@@ -1,7 +1,7 @@
 """Runners for ``algo=pi_control`` (thesis chapter 4) and ``algo=mppi``
 (Williams et al. 2017) on trajopt tasks.
 
-Same outputs as :mod:`experiments.trajopt` (``metrics.json``,
+Same outputs as :mod:`pijax.runner.trajopt` (``metrics.json``,
 ``trajectories.png``, ``cost.png``, ``result.npz``), plus the rollouts used and
 the effective sample size per iteration (``effective_sample_size``).
 """
@@ -24,7 +24,7 @@ log = logging.getLogger("pijax")
 def _given(cfg: dict, keys, renames=None) -> dict:
     """``{library name: cfg[key]}`` for the keys present and not null: an absent
     key takes the library's own default (one source per default,
-    :mod:`experiments.schema`)."""
+    :mod:`pijax.runner.schema`)."""
     renames = renames or {}
     return {renames.get(k, k): cfg[k] for k in keys if cfg.get(k) is not None}
 
@@ -76,10 +76,11 @@ class _Result(NamedTuple):
 
 def run(cfg, out_dir) -> dict:
     """Optimise the configured task with path-integral control; write results."""
-    import envs
-    from experiments import task_metrics
-    from experiments.io import with_provenance, write_json, write_npz
-    from experiments.trajopt import _plain, plot_cost, plot_trajectories, timed
+    from pijax.runner import task_metrics
+    from pijax.runner.io import with_provenance, write_json, write_npz
+    from pijax.runner.trajopt import _plain, plot_cost, plot_trajectories, timed
+
+    from pijax import envs
     from pijax.trajopt.problem import rollout, trajectory_cost
 
     plain = _plain(cfg)
@@ -177,9 +178,10 @@ def run_mppi(cfg, out_dir) -> dict:
     """Closed-loop MPPI on the configured task (the task's horizon of control
     steps unless ``algo.steps``); the cost is the task's cost of the executed
     trajectory."""
-    import envs
-    from experiments.io import with_provenance, write_json, write_npz
-    from experiments.trajopt import _plain, plot_trajectories, timed
+    from pijax.runner.io import with_provenance, write_json, write_npz
+    from pijax.runner.trajopt import _plain, plot_trajectories, timed
+
+    from pijax import envs
     from pijax.trajopt.problem import rollout, trajectory_cost
 
     plain = _plain(cfg)

@@ -9,7 +9,7 @@ A run is judged after it ends (``metrics.json`` ``status``): ``"all_nan"`` when
 some run never produced one valid roll-out (nothing was learned from it),
 ``"diverged"`` when some run's final noiseless cost is NaN / infinite or more
 than ``divergence_ratio`` times its initial cost, else ``"ok"``. The runner
-turns the first two into their own exit codes (``experiments.run``).
+turns the first two into their own exit codes (``pijax.runner.run``).
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from typing import Any
 
 import jax.numpy as jnp
 import numpy as np
+from pijax.runner import io, plots, task_metrics
 
-from experiments import io, plots, task_metrics
 from pijax import engine
 
 log = logging.getLogger(__name__)

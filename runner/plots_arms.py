@@ -1,6 +1,6 @@
 """Plots of the arm tasks (thesis Figs 6.7-6.13) and a rendering of the motion.
 
-``described[label]`` is an :class:`envs.arms.ArmTask`'s ``describe(theta)``:
+``described[label]`` is an :class:`pijax.envs.arms.ArmTask`'s ``describe(theta)``:
 ``t [N+1]``, ``q [N+1, J]``, ``q_ref [N, J]``, ``kp [N, J]``, ``ee [N, 3]``,
 ``qpos [N+1, nq]``, ``joint_names``, ``k_min`` and the task's way-point info.
 """
@@ -10,8 +10,7 @@ from __future__ import annotations
 import pathlib
 
 import numpy as np
-
-from experiments.plots import band, line_style, pyplot, save_figure
+from pijax.runner.plots import band, line_style, pyplot, save_figure
 
 
 def _mark_waypoints(axes_q, d):
@@ -79,7 +78,7 @@ def plot_arm_learning_curve(path, curves: dict[str, dict], title: str = "") -> N
     """Noiseless cost per update on a log axis (Figs 6.7, 6.9, 6.12).
 
     ``curves[label] = {"mean": [U+1], "std": [U+1]}`` (update 0 = initial),
-    optionally ``"runs": [R, U+1]``; the band is :func:`experiments.plots.band`.
+    optionally ``"runs": [R, U+1]``; the band is :func:`pijax.runner.plots.band`.
     """
     fig, ax = pyplot().subplots(figsize=(6, 4))
     ax.set_yscale("log")
@@ -104,7 +103,7 @@ def render_frames(model, qpos: np.ndarray, n_frames: int = 12, size=(320, 240)):
 
     Returns ``None`` where no OpenGL context can be made. The OpenGL backend is
     the one MuJoCo took from ``MUJOCO_GL`` when first imported
-    (``python -m experiments.arms`` sets ``egl`` unless the user set it).
+    (``python -m pijax.experiments.arms`` sets ``egl`` unless the user set it).
     """
     import mujoco
 

@@ -3,7 +3,7 @@
 ``fddp`` also takes ``algo.init_states`` (:data:`INIT_STATES`): the initial
 state trajectory of its multiple shooting.
 
-``experiments.run`` calls :func:`run` for algorithms of kind ``"trajopt"``; it
+``pijax.runner.run`` calls :func:`run` for algorithms of kind ``"trajopt"``; it
 writes ``metrics.json`` (atomically), ``trajectories.png``, ``cost.png`` and
 ``result.npz`` into the run dir and returns the metrics.
 """
@@ -135,10 +135,9 @@ def timed(fn, *args):
 
 
 def _source_digest() -> str:
-    import envs
-    import experiments
+    from pijax import envs, runner
 
-    return pijax._xla.source_digest(pijax, envs, experiments)
+    return pijax._xla.source_digest(pijax, envs, runner)
 
 
 def settings(cfg: dict):
@@ -189,7 +188,7 @@ def _plain(cfg) -> dict:
 
 
 def plot_trajectories(path, task, res) -> None:
-    from experiments.plots import plt, save_figure
+    from pijax.runner.plots import plt, save_figure
 
     X, U = np.asarray(res.X), np.asarray(res.U)
     dt = task.problem.dt
@@ -212,7 +211,7 @@ def plot_trajectories(path, task, res) -> None:
 
 
 def plot_cost(path, history, title: str) -> None:
-    from experiments.plots import plt, save_figure
+    from pijax.runner.plots import plt, save_figure
 
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.semilogy(np.arange(len(history)), history, "o-", ms=3)
@@ -234,9 +233,10 @@ def run(cfg, out_dir) -> dict:
     Returns:
         The metrics dict written to ``metrics.json``.
     """
-    import envs
-    from experiments import task_metrics
-    from experiments.io import with_provenance, write_json, write_npz
+    from pijax.runner import task_metrics
+    from pijax.runner.io import with_provenance, write_json, write_npz
+
+    from pijax import envs
     from pijax.trajopt import STATUS_NAMES
 
     plain = _plain(cfg)
@@ -259,7 +259,7 @@ def run(cfg, out_dir) -> dict:
     # devices). Only for the tasks of envs, whose code and models the digest
     # covers; a task registered from elsewhere is keyed by its lowered program
     key = None
-    if envs.get_task_entry(task_cfg["name"]).make.__module__.split(".")[0] == "envs":
+    if envs.get_task_entry(task_cfg["name"]).make.__module__.startswith("pijax.envs."):
         key = {"config": plain, "resolved": str(resolved), "source": _source_digest()}
     res, compile_s, wall_s, phases = compiled_and_timed(solver, *args, key=key)
 

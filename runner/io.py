@@ -76,7 +76,7 @@ def clean_orphans(folder) -> list[pathlib.Path]:
 
     Only provably stale ones: this process's own, those of a process that is
     gone, and old-style names without a pid (the caller holds the run dir's
-    lock, :mod:`experiments.rundir`, so no live pijax run writes them). A temp
+    lock, :mod:`pijax.runner.rundir`, so no live pijax run writes them). A temp
     file of a live process is kept.
 
     Returns:

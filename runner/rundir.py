@@ -259,8 +259,8 @@ def check_state(cfg: dict, run_dir) -> str:
         removed first) or ``"restart"`` (``resume=true`` without a checkpoint:
         the run starts afresh, see :func:`note_restart`).
     """
-    from experiments import io
-    from experiments.policy_search import hashed_config
+    from pijax.runner import io
+    from pijax.runner.policy_search import hashed_config
 
     run_dir = pathlib.Path(run_dir)
     resume, overwrite = bool(cfg.get("resume")), bool(cfg.get("overwrite"))
@@ -383,7 +383,7 @@ def record(sweep_dir, entry: dict) -> None:
     """Put ``entry`` (one job: ``dir``, ``status``, ``exit_code``, ...) into the
     sweep's summary, replacing the entry of the same folder; jobs of other
     processes (joblib workers) write one at a time under a short lock."""
-    from experiments import io
+    from pijax.runner import io
 
     sweep_dir = pathlib.Path(sweep_dir)
     sweep_dir.mkdir(parents=True, exist_ok=True)

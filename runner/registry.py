@@ -2,8 +2,8 @@
 
 Hydra stays in ``experiments/``; each entry turns the plain ``algo`` config
 dict into the library's typed settings. ``kind`` names the family runner that
-executes it (``experiments/policy_search.py`` for ``"policy_search"``,
-``experiments/trajopt.py`` for ``"trajopt"``) and must match the task's kind
+executes it (``runner/policy_search.py`` for ``"policy_search"``,
+``runner/trajopt.py`` for ``"trajopt"``) and must match the task's kind
 (``envs.TASKS[name].kind``: ``"episodic"`` tasks go with ``"policy_search"``).
 """
 
@@ -111,13 +111,13 @@ def _learner_entry(name: str) -> AlgoEntry:
 
 
 def _build_trajopt(cfg: dict, task):
-    from experiments import trajopt
+    from pijax.runner import trajopt
 
     return trajopt.build(cfg, task)
 
 
 def _validate_trajopt(cfg: dict) -> None:
-    from experiments import trajopt
+    from pijax.runner import trajopt
 
     trajopt.settings(cfg)
 
@@ -136,11 +136,11 @@ ALGORITHMS: dict[str, AlgoEntry] = {
 
 
 def _pi_control_module(attr: str):
-    """``experiments.pi_control.<attr>``, imported only when called (JAX-free
+    """``pijax.runner.pi_control.<attr>``, imported only when called (JAX-free
     registry)."""
 
     def call(*args):
-        from experiments import pi_control
+        from pijax.runner import pi_control
 
         return getattr(pi_control, attr)(*args)
 
