@@ -10,12 +10,14 @@ problems for the model-based solvers.
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import inspect
 import logging
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from pijax.envs import kinematic
+from pijax.envs import kinematic, rhythmic
+from pijax.envs._mujoco import quiet_mujoco
 
 log = logging.getLogger(__name__)
 
@@ -51,28 +53,6 @@ def _signature_keys(fn, drop=()) -> set[str]:
     if any(p.kind is p.VAR_KEYWORD for p in params):
         return None
     return {p.name for p in params if p.name not in drop}
-
-
-def quiet_mujoco() -> None:
-    """Import MJX with its notices off stdout and route MuJoCo's warnings to logging.
-
-    Checks first that ``mujoco`` and ``mujoco-mjx`` are the same release
-    (:func:`pijax.check_mujoco_versions`; a mismatch raises
-    :class:`pijax.MujocoVersionError`, a ``ValueError`` of one line).
-    ``mujoco.mjx`` prints "Failed to import warp" on stdout when the optional
-    Warp backend is missing: :func:`pijax.import_mjx` sends it to the
-    ``pijax`` logger at DEBUG level. MuJoCo's C warnings ("the simulation is
-    unstable") would go to stdout and to ``MUJOCO_LOG.TXT`` in the working
-    directory: they go to the ``envs`` logger instead (instability itself is
-    detected per roll-out, see :mod:`pijax.envs.physics`). Idempotent.
-    """
-    import mujoco
-
-    from pijax._mujoco import import_mjx
-
-    if mujoco.get_mju_user_warning() is None:
-        mujoco.set_mju_user_warning(lambda msg: log.debug("MuJoCo: %s", msg))
-    import_mjx()
 
 
 def _dmp_settings(kw: dict) -> kinematic.DMPTaskSettings:
@@ -125,9 +105,8 @@ TASKS: dict[str, TaskEntry] = {
 
 def _trajopt(factory_name: str, module: str = "trajopt_tasks"):
     def factory():
-        import importlib
-
-        return getattr(importlib.import_module(f"envs.{module}"), factory_name)
+        module_name = f"pijax.envs.{module}"  # MuJoCo only when the task is built
+        return getattr(importlib.import_module(module_name), factory_name)
 
     def make(**kw):
         quiet_mujoco()
@@ -160,7 +139,7 @@ _make_mjcf_dmp = _trajopt("mjcf_dmp_task", "mjcf_task")[0]
 
 
 def _mjcf_dmp_keys():
-    from pijax.envs import mjcf_task
+    from pijax.envs import mjcf_task  # lazy: MuJoCo only when a task is built
 
     return mjcf_task.mjcf_dmp_keys()
 
@@ -179,13 +158,13 @@ TASKS["mjcf_dmp"] = TaskEntry(
 def _finger(factory_name: str):
     def make(**kw):
         quiet_mujoco()
-        from pijax.envs import finger  # MuJoCo / MJX only when a finger task is built
+        from pijax.envs import finger  # lazy: MuJoCo / MJX only for a finger task
 
         return getattr(finger, factory_name)(**kw)
 
     def keys():
         quiet_mujoco()
-        from pijax.envs import finger
+        from pijax.envs import finger  # lazy: MuJoCo / MJX only for a finger task
 
         return _signature_keys(finger.finger, drop=("movement",))
 
@@ -210,13 +189,13 @@ _ARM_JOINTS = {"arm3_waypoints": 3, "arm6_waypoint": 6, "door": 7}
 def _arm(name: str):
     def make(**kw):
         quiet_mujoco()
-        from pijax.envs import arms  # MuJoCo / MJX only when an arm task is built
+        from pijax.envs import arms  # lazy: MuJoCo / MJX only for an arm task
 
         return arms.make_arm_task(arms.ARM_TASKS[name], **kw)
 
     def keys():
         quiet_mujoco()
-        from pijax.envs import arms
+        from pijax.envs import arms  # lazy: MuJoCo / MJX only for an arm task
 
         fields = {f.name for f in dataclasses.fields(arms.ArmSettings)}
         factory = _signature_keys(arms.ARM_TASKS[name], drop=("settings",))
@@ -224,7 +203,7 @@ def _arm(name: str):
 
     def arms_defaults(name):
         quiet_mujoco()
-        from pijax.envs import arms
+        from pijax.envs import arms  # lazy: MuJoCo / MJX only for an arm task
 
         return arms._default_settings(arms.ARM_TASKS[name])
 
@@ -255,7 +234,7 @@ TASKS.update(
 
 
 def _gap_jump(**kw):
-    from pijax.envs import gap_jump  # MuJoCo / MJX only when the task is built
+    from pijax.envs import gap_jump  # lazy: MuJoCo / MJX only for the task
 
     return gap_jump.make_gap_jump(**kw)
 
@@ -266,8 +245,6 @@ TASKS["gap_jump"] = TaskEntry(
 
 
 def _rhythmic(**kw):
-    from pijax.envs import rhythmic
-
     return rhythmic.rhythmic_viapoint(**kw)
 
 

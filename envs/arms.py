@@ -42,10 +42,12 @@ costs (eq. 6.38 has none); ``R`` defaults to 0 (configurable).
 from __future__ import annotations
 
 import dataclasses
+import inspect
 from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
 from pijax.envs import physics
 
@@ -224,8 +226,6 @@ class ArmTask:
         self.ee_sensor = self._sensor_slice("ee_pos")
 
     def _damping_factors(self) -> np.ndarray:
-        import mujoco
-
         d = mujoco.MjData(self.model)
         d.qpos[:] = self.physics.qpos0
         mujoco.mj_forward(self.model, d)
@@ -588,6 +588,4 @@ def make_arm_task(factory, **kw) -> ArmTask:
 
 
 def _default_settings(factory) -> ArmSettings:
-    import inspect
-
     return inspect.signature(factory).parameters["settings"].default

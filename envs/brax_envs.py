@@ -22,10 +22,9 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+from pijax.envs._mujoco import quiet_mujoco
 
-from pijax import envs
-
-envs.quiet_mujoco()  # before brax imports MJX: its notices off stdout
+quiet_mujoco()  # before brax imports MJX: its notices off stdout
 
 from brax import envs as brax_envs  # noqa: E402
 from brax.envs.base import PipelineEnv, State  # noqa: E402

@@ -33,6 +33,7 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
 from pijax.envs.trajopt_tasks import ASSETS, TrajOptTask, cost_params, mjx_problem
 
@@ -204,8 +205,6 @@ def load_finger(**kw):
     As in :func:`pijax.envs.trajopt_tasks.load_model`: ``ctrlrange`` stays (it gives
     the solver's non-negative box) but MJX does not clamp, the solver does.
     """
-    import mujoco
-
     model = mujoco.MjModel.from_xml_string(finger_xml(**kw))
     model.actuator_ctrllimited[:] = 0
     return model

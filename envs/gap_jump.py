@@ -84,8 +84,8 @@ import numpy as np
 from pijax.envs import gap_jump_model as gm
 from pijax.envs import physics
 
-from pijax import dmp
-from pijax.task import RolloutResult, TaskSpec
+from pijax import _validate, dmp
+from pijax.task import RolloutResult, TaskSpec, noiseless_cost
 
 # Rule 2: the running terms are weighted by dmp_dt / COST_STEP (the lab's 10 ms)
 COST_STEP = 0.01
@@ -239,7 +239,7 @@ def leg_ik(x, z, knee_sign: float, g: gm.DogGeometry = gm.DOG):
 def demonstration(settings: GapJumpSettings, nodes=None) -> np.ndarray:
     """The spline jump ``[N + 1, 12]`` at the DMP step ``settings.dmp_dt``
     (joint order of :data:`gm.LEGS` x JOINTS)."""
-    from scipy.interpolate import PchipInterpolator
+    from scipy.interpolate import PchipInterpolator  # lazy: scipy (0.3 s) only here
 
     p = dict(DEMO_NODES if nodes is None else nodes)
     g = gm.DOG
@@ -491,8 +491,6 @@ class GapJumpTask:
         return out
 
     def _metrics_one(self, theta: np.ndarray) -> dict[str, Any]:
-        from pijax.task import noiseless_cost
-
         th = jnp.asarray(theta)
         # one simulation with the hold: its first steps are the jump itself
         # (the same controls, so the same states)
@@ -617,8 +615,6 @@ def a1_unit_by_rule(settings: GapJumpSettings = GapJumpSettings()) -> float:
 
 def make_gap_jump(**kw) -> GapJumpTask:
     """Build the task from flat config keys (the ``task`` config group)."""
-    from pijax import _validate
-
     kw.pop("pi2", None)
     kw = _validate.settings(GapJumpSettings, kw, "gap_jump")
     return GapJumpTask(GapJumpSettings(**kw))

@@ -40,7 +40,7 @@ def _plain_targets(targets):
 
 def _model_and_cost(model, integrator, targets: dict, weights: dict):
     """``(MjModel, targets, Cost)`` of the task keys (module doc)."""
-    from pijax.envs import physics
+    from pijax.envs import physics  # lazy: mujoco.mjx only when a model is built
 
     targets = {k: _plain_targets(v) for k, v in targets.items()}
     if model is not None and not isinstance(model, str):

@@ -42,6 +42,7 @@ logger, not to stdout or ``MUJOCO_LOG.TXT`` (:func:`pijax.envs.quiet_mujoco`).
 
 from __future__ import annotations
 
+import os
 import pathlib
 import threading
 from typing import NamedTuple
@@ -50,9 +51,9 @@ import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
-from pijax.envs import quiet_mujoco
+from pijax.envs._mujoco import quiet_mujoco
 
-from pijax import _validate
+from pijax import _validate, mjcf
 
 quiet_mujoco()  # before the first `from mujoco import mjx` (its notices)
 
@@ -112,8 +113,6 @@ def model_path(xml: str | pathlib.Path) -> pathlib.Path:
             f"({', '.join(sorted(p.name for p in ASSETS.glob('*.xml')))}) "
             "or an absolute path"
         )
-    from pijax import mjcf
-
     return mjcf.model_path(chosen)  # an existing .xml file (one-line refusal)
 
 
@@ -301,8 +300,6 @@ class ArmPhysics:
 
 
 def _available_cpus():
-    import os
-
     try:
         return os.sched_getaffinity(0)
     except AttributeError:  # pragma: no cover (not Linux)

@@ -28,7 +28,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from pijax import dmp, rhythmic
+from pijax import _validate, dmp, rhythmic
 from pijax.task import RolloutResult, TaskSpec
 
 MAX_STEPS = 10**6  # time steps of one roll-out (a longer one is a typo)
@@ -178,7 +178,5 @@ class RhythmicTask:
 
 def rhythmic_viapoint(**kw) -> RhythmicTask:
     """Build the task from config keys (see :class:`RhythmicTaskSettings`)."""
-    from pijax import _validate
-
     kw = _validate.settings(RhythmicTaskSettings, kw, "rhythmic_viapoint")
     return RhythmicTask(RhythmicTaskSettings(**kw))

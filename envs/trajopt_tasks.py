@@ -86,7 +86,7 @@ def load_model(name: str):
     disagree exactly where bounded solutions sit. The solver keeps ``u`` inside
     the bounds instead.
     """
-    import mujoco
+    import mujoco  # lazy: the analytic tasks (unicycle, RK4) need no MuJoCo
 
     model = mujoco.MjModel.from_xml_path(str(ASSETS / f"{name}.xml"))
     model.actuator_ctrllimited[:] = 0
@@ -96,7 +96,7 @@ def load_model(name: str):
 def mjx_dynamics(mj_model):
     """One ``mjx.step`` as discrete dynamics ``x_next = step(x, u)`` on
     ``x = [qpos, qvel, act]`` (:func:`pijax.mjcf.dynamics`; ``nq == nv``)."""
-    from pijax import mjcf
+    from pijax import mjcf  # lazy: the analytic tasks need no MuJoCo
 
     return mjcf.dynamics(mj_model)
 
@@ -128,7 +128,7 @@ def mjx_problem(
     (also where :func:`load_model` switched the clamping off), and the native
     model for ``native_fd`` linearisation when ``native``:
     :func:`pijax.mjcf.problem`."""
-    from pijax import mjcf
+    from pijax import mjcf  # lazy: the analytic tasks need no MuJoCo
 
     return mjcf.problem(
         mj_model,
@@ -338,7 +338,7 @@ def unicycle(
 def _link_inertia_yy(mj_model, body: int) -> float:
     """Rotational inertia of ``body`` about the hinge axis ``y`` at its centre
     of mass (MuJoCo's principal inertia rotated back by ``body_iquat``)."""
-    import mujoco
+    import mujoco  # lazy: the analytic tasks (unicycle, RK4) need no MuJoCo
 
     R = np.zeros(9)
     mujoco.mju_quat2Mat(R, mj_model.body_iquat[body])

@@ -28,7 +28,8 @@ import time
 
 import jax
 import numpy as np
-from pijax.runner import io, plots_arms, task_metrics
+from pijax.envs import metrics as task_metrics
+from pijax.runner import io, plots_arms
 
 import pijax  # noqa: F401  (XLA flags before any JAX computation)
 from pijax import engine

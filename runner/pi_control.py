@@ -76,7 +76,7 @@ class _Result(NamedTuple):
 
 def run(cfg, out_dir) -> dict:
     """Optimise the configured task with path-integral control; write results."""
-    from pijax.runner import task_metrics
+    from pijax.envs import metrics as task_metrics
     from pijax.runner.io import with_provenance, write_json, write_npz
     from pijax.runner.trajopt import _plain, plot_cost, plot_trajectories, timed
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import pathlib
 
 import numpy as np
-from pijax.runner.plots import band, line_style, pyplot, save_figure
+from pijax.runner.plot_base import band, line_style, pyplot, save_figure
 
 
 def _mark_waypoints(axes_q, d):
@@ -105,7 +105,7 @@ def render_frames(model, qpos: np.ndarray, n_frames: int = 12, size=(320, 240)):
     the one MuJoCo took from ``MUJOCO_GL`` when first imported
     (``python -m pijax.experiments.arms`` sets ``egl`` unless the user set it).
     """
-    import mujoco
+    import mujoco  # lazy: MuJoCo only when a motion is rendered
 
     idx = np.linspace(0, len(qpos) - 1, n_frames).astype(int)
     try:
@@ -130,7 +130,7 @@ def render_frames(model, qpos: np.ndarray, n_frames: int = 12, size=(320, 240)):
 
 def stick_frames(model, qpos: np.ndarray, n_frames: int = 12, waypoint=None):
     """Matplotlib fallback: 3-D stick figures of the arm (and door), as RGB arrays."""
-    import mujoco
+    import mujoco  # lazy: MuJoCo only when a motion is rendered
 
     data = mujoco.MjData(model)
     idx = np.linspace(0, len(qpos) - 1, n_frames).astype(int)
@@ -171,7 +171,7 @@ def stick_frames(model, qpos: np.ndarray, n_frames: int = 12, waypoint=None):
 
 def write_animation(path, frames, fps: int = 4) -> pathlib.Path:
     """Write frames as a GIF (Pillow) at ``path``."""
-    from PIL import Image
+    from PIL import Image  # lazy: PIL only when an animation is written
 
     path = pathlib.Path(path)
     images = [Image.fromarray(f) for f in frames]

@@ -23,7 +23,8 @@ from typing import Any
 
 import jax.numpy as jnp
 import numpy as np
-from pijax.runner import io, plots, task_metrics
+from pijax.envs import metrics as task_metrics
+from pijax.runner import io, plots
 
 from pijax import engine
 

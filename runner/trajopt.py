@@ -233,7 +233,7 @@ def run(cfg, out_dir) -> dict:
     Returns:
         The metrics dict written to ``metrics.json``.
     """
-    from pijax.runner import task_metrics
+    from pijax.envs import metrics as task_metrics
     from pijax.runner.io import with_provenance, write_json, write_npz
 
     from pijax import envs

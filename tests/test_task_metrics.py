@@ -25,9 +25,10 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 from pijax.envs import arms, kinematic
-from pijax.runner import policy_search, task_metrics, trajopt
+from pijax.envs import metrics as task_metrics
+from pijax.envs.metrics import summarise
+from pijax.runner import policy_search, trajopt
 from pijax.runner.run import _plain, build
-from pijax.runner.task_metrics import summarise
 
 from pijax import envs
 

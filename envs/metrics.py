@@ -1,5 +1,8 @@
 """``task_metrics`` of ``metrics.json``: a task's own numbers, per run and over runs.
 
+The tasks' side of the runners' metrics (the runner writes what this returns),
+here with the tasks so that the app imports it from the library.
+
 Every task implements ``metrics(theta)`` (episodic tasks, of the noiseless
 motion of final parameters ``theta: [D, B]``) or ``metrics(solution)`` (trajopt
 tasks, of a solver result with ``X``, ``U``), returning a dict of floats,
