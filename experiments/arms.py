@@ -29,10 +29,12 @@ import time
 import jax
 import numpy as np
 from pijax.envs import metrics as task_metrics
+from pijax.experiments.kit import configs
 from pijax.runner import io, plots_arms
+from pijax.runner.registry import get_algorithm
 
 import pijax  # noqa: F401  (XLA flags before any JAX computation)
-from pijax import engine
+from pijax import engine, envs
 
 TASK_NAMES = ("arm3_waypoints", "arm6_waypoint", "door")
 SNAPSHOT = {"arm3_waypoints": 30, "arm6_waypoint": 30, "door": 6}
@@ -40,7 +42,6 @@ SNAPSHOT = {"arm3_waypoints": 30, "arm6_waypoint": 30, "door": 6}
 
 def compose(task_name: str, overrides=()) -> dict:
     """The runner's resolved config for ``task=<task_name> algo=pi2``."""
-    from pijax.experiments.repro import configs
 
     return configs.composed([f"task={task_name}", "algo=pi2", *overrides])
 
@@ -75,9 +76,6 @@ def learn(task, learner, params, n_runs: int, n_updates: int, seed: int = 0):
 def reproduce(
     name: str, out: pathlib.Path, runs: int, updates: int, physics: str | None
 ):
-    from pijax.runner.registry import get_algorithm
-
-    from pijax import envs
 
     overrides = [f"task.physics={physics}"] if physics else []
     cfg = compose(name, overrides)

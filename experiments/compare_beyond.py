@@ -25,14 +25,15 @@ includes compilation).
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import pathlib
 import time
 
 import jax.numpy as jnp
 import numpy as np
-from pijax.experiments.repro.configs import load
-from pijax.experiments.repro.report import THESIS_TABLE
+from pijax.experiments.kit.configs import load
+from pijax.experiments.kit.report import THESIS_TABLE
 from pijax.runner import io, plots
 from pijax.runner.registry import get_algorithm
 
@@ -218,7 +219,6 @@ def rhythmic_figure(path, per_algo: dict) -> None:
 
 def load_metrics(path) -> dict:
     """Results as :func:`main` holds them, from a ``metrics.json`` it wrote."""
-    import json
 
     data = json.loads(pathlib.Path(path).read_text())
     for per_algo in data.values():

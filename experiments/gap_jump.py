@@ -39,12 +39,20 @@ import os
 import pathlib
 import time
 
+import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
+from pijax.envs import gap_jump
+from pijax.experiments.kit import configs
 from pijax.runner import io, plots
+from pijax.runner.plot_base import pyplot
+from pijax.runner.plots_arms import write_animation
+from pijax.runner.registry import get_algorithm
 
 import pijax  # noqa: F401  (XLA flags before any JAX computation)
-from pijax import engine
+from pijax import engine, envs
+from pijax.task import noiseless_cost
 
 ALGOS = ("pi2", "power", "reinforce")
 TOTAL_ROLLOUTS = 100  # thesis 6.4.4: 100 trials per run
@@ -67,7 +75,6 @@ RULES = [
 def compose(algo: str, overrides=()) -> dict:
     """The runner's resolved config for ``task=gap_jump algo=<algo>`` under
     issue 30's rules (:data:`RULES`)."""
-    from pijax.experiments.repro import configs
 
     return configs.composed(["task=gap_jump", f"algo={algo}", *RULES, *overrides])
 
@@ -82,9 +89,6 @@ def rollout_axis(learner, updates: int, reuse: int) -> np.ndarray:
 def learn(algo: str, runs: int, seed: int, overrides=(), rollouts=None):
     """Build ``algo`` on ``gap_jump`` as the runner does and run it for
     ``rollouts`` roll-outs per run (default :data:`TOTAL_ROLLOUTS`)."""
-    from pijax.runner.registry import get_algorithm
-
-    from pijax import envs
 
     cfg = compose(algo, [*OVERRIDES.get(algo, []), *overrides])
     task = envs.make_task("gap_jump", **cfg["task"])
@@ -109,9 +113,6 @@ TUNE_FINALISTS = 4
 def _grid_finals(algo: str, points: list[dict], seed: int, runs: int) -> np.ndarray:
     """Final noiseless costs ``[G, R]`` of ``algo`` at every grid point, one
     vmapped call (every point sees the same keys), 100 roll-outs per run."""
-    from pijax.runner.registry import get_algorithm
-
-    from pijax import envs
 
     cfg = compose(algo, OVERRIDES.get(algo, []))
     task = envs.make_task("gap_jump", **cfg["task"])
@@ -146,7 +147,7 @@ def _ranked(points, finals) -> list[dict]:
 def tune(algo: str, seed: int = TUNE_SEED, runs=TUNE_RUNS) -> dict:
     """The fixed grid rule, on a seed other than the reported runs': every
     point of ``algo``'s tuning grid (``configs/sweep``,
-    :func:`pijax.experiments.repro.configs.grid`) for ``runs[0]`` runs of 100
+    :func:`pijax.experiments.kit.configs.grid`) for ``runs[0]`` runs of 100
     roll-outs, then the :data:`TUNE_FINALISTS` best for ``runs[1]`` runs; the
     chosen point has the lowest mean final noiseless cost in the second stage
     (three runs alone pick 0.1 or 0.3 for PI2 depending on the seed).
@@ -154,7 +155,6 @@ def tune(algo: str, seed: int = TUNE_SEED, runs=TUNE_RUNS) -> dict:
     Returns ``{"seed", "runs", "grid": rows, "finalists": rows, "chosen"}``,
     rows ``{point, final_mean, finals}`` sorted best first (non-finite last).
     """
-    from pijax.experiments.repro import configs
 
     points = configs.grid(algo)
     grid = _ranked(points, _grid_finals(algo, points, seed, runs[0]))
@@ -210,7 +210,6 @@ def seed_study(
 
 def jump_frames(task, qpos: np.ndarray, n_frames: int, size=(360, 200)):
     """Side-view RGB frames of ``qpos: [T, nq]`` (``None`` without OpenGL)."""
-    import mujoco
 
     try:
         renderer = mujoco.Renderer(task.model, height=size[1], width=size[0])
@@ -238,9 +237,10 @@ def drawn_frames(task, qpos: np.ndarray, n_frames: int, size=(360, 200)):
     MuJoCo's geom positions (``mj_kinematics``): the x-z outline of the
     platforms, the torso box, the leg capsules and the feet. For machines
     without an OpenGL context (:func:`jump_frames` returns ``None``)."""
-    import matplotlib.pyplot as plt
-    import mujoco
+    # lazy: matplotlib (0.3 s) only when a figure is drawn
     from matplotlib.patches import Circle, Polygon
+
+    plt = pyplot()
 
     m, d = task.model, mujoco.MjData(task.model)
     gap = task.settings.gap
@@ -288,7 +288,7 @@ def drawn_frames(task, qpos: np.ndarray, n_frames: int, size=(360, 200)):
 
 def plot_strobe(path, rows: dict[str, list], times: np.ndarray) -> None:
     """Fig. 6.5: one row of frames per motion."""
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     n_rows, n_cols = len(rows), len(times)
     fig, axes = plt.subplots(
@@ -315,7 +315,7 @@ def plot_fig6_4b(path, curves: dict[str, tuple], title: str = "") -> None:
 
     ``curves[label] = (rollouts [U + 1], costs [R, U + 1])``.
     """
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, (ax, ax_q) = plt.subplots(1, 2, figsize=(11, 4))
     for label, (x, c) in curves.items():
@@ -396,11 +396,6 @@ def agreement(thetas: dict[str, np.ndarray], noisy: int = 3, seed: int = 0) -> l
     first time it exceeds each of :data:`AGREE_LEVELS`, the geoms in contact
     (native) at the first of those times, and the final nose difference.
     """
-    import jax
-    import mujoco
-    from pijax.envs import gap_jump
-
-    from pijax import envs
 
     jax.config.update("jax_enable_x64", True)
     cfg = compose("pi2")["task"]
@@ -459,11 +454,6 @@ def diagnose(finals: np.ndarray, batches: int = 20, seed: int = 0, points: int =
       line from the demonstration's weights to each run's final ``finals[r]``
       (``points`` steps): whether the landing moves smoothly or jumps.
     """
-    import jax
-    from pijax.runner.registry import get_algorithm
-
-    from pijax import envs
-    from pijax.task import noiseless_cost
 
     cfg = compose("pi2")
     task = envs.make_task("gap_jump", **cfg["task"])
@@ -538,7 +528,6 @@ def diagnose(finals: np.ndarray, batches: int = 20, seed: int = 0, points: int =
 
 def contact_names(task, data, qpos) -> list[str]:
     """Geom pairs in contact (native MuJoCo) at ``qpos``."""
-    import mujoco
 
     data.qpos[:] = qpos
     mujoco.mj_forward(task.model, data)
@@ -721,7 +710,6 @@ def main(argv=None) -> None:
         {"before\n(demonstration)": fb, f"after\n({best}, run 0)": fa},
         times,
     )
-    from pijax.runner.plots_arms import write_animation
 
     gif = [np.concatenate([b, f], axis=0) for b, f in zip(fb, fa, strict=True)]
     write_animation(out / "gap_jump_before_after.gif", gif, fps=3)

@@ -7,8 +7,11 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
+from helpers import ROOT, composed
+from omegaconf import OmegaConf
 from pijax.envs import arms, physics
 
+from pijax import envs
 from pijax.learner import make_run
 from pijax.pi2 import PI2Config, make_pi2, pi2_params
 from pijax.task import noiseless_cost
@@ -132,14 +135,8 @@ def test_unknown_backend_and_bad_shapes_are_refused():
 
 
 def test_registry_and_pi2_config_pick_the_thesis_settings():
-    from hydra import compose, initialize
-    from pijax.runner.run import _plain
-
-    from pijax import envs
-
-    with initialize(version_base=None, config_path="../configs"):
-        door_cfg = _plain(compose("config", overrides=["task=door", "algo=pi2"]))
-        kin_cfg = _plain(compose("config", overrides=["task=reach_1dof", "algo=pi2"]))
+    door_cfg = composed(["task=door", "algo=pi2"])
+    kin_cfg = composed(["task=reach_1dof", "algo=pi2"])
     algo = door_cfg["algo"]
     assert (algo["rollouts"], algo["reuse"], algo["decay"]) == (5, 5, 0.99)
     assert len(algo["noise"]) == 14
@@ -147,12 +144,7 @@ def test_registry_and_pi2_config_pick_the_thesis_settings():
     # the kinematic tasks: PI2 as the lab runs it (issue 29)
     kin = kin_cfg["algo"]
     assert (kin["rollouts"], kin["reuse"], kin["anneal"]) == (10, 5, "linear")
-    import pathlib
-
-    from omegaconf import OmegaConf
-
-    root = pathlib.Path(__file__).resolve().parents[1]
-    tuned = OmegaConf.load(root / "configs/tuned/pi2_reach_1dof.yaml").noise
+    tuned = OmegaConf.load(ROOT / "configs/tuned/pi2_reach_1dof.yaml").noise
     assert kin_cfg["algo"]["decay"] == 1.0 and kin_cfg["algo"]["noise"] == tuned
     task = envs.make_task("door", **door_cfg["task"])
     assert task.spec.n_dof == 14 and task.spec.n_steps == 1000

@@ -9,13 +9,13 @@ executes, and CI runs the build command the README documents.
 from __future__ import annotations
 
 import ast
-import pathlib
 import pkgutil
 import re
 
+from helpers import ROOT
+
 import pijax
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 
 
@@ -69,3 +69,17 @@ def test_ci_builds_the_site_with_the_readmes_commands():
         > max(i for i, line in enumerate(ci) if line.endswith("python -m pytest"))
     )  # after the tests
     assert (DOCS / "index.md").exists()
+
+
+def test_the_layout_page_includes_the_readmes_layout_section():
+    """docs/layout.md shows the README's "Layout" section (one source): its
+    include markers exist in the README, in order, inside that section, and
+    the page is in the site's table of contents."""
+    page = (DOCS / "layout.md").read_text()
+    start, end = re.findall(r":(?:start-after|end-before): (.*)", page)
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("\n## Layout\n", 1)[1].split("\n## ", 1)[0]
+    assert start in section and end in section
+    assert section.index(start) < section.index(end)
+    assert "tests/test_layout.py" in section  # says what enforces the layout
+    assert re.search(r"^layout$", (DOCS / "index.md").read_text(), flags=re.M)

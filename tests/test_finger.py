@@ -9,6 +9,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
+from helpers import run_python
 from pijax.envs import finger
 from pijax.envs.trajopt_tasks import load_model, pendulum
 from pijax.runner import trajopt
@@ -279,7 +280,7 @@ def test_thesis_step_size_reduction_keeps_controls_nonnegative():
 
 
 def test_stick_figure_is_mujocos_kinematics_in_the_thesis_frame():
-    from pijax.experiments.finger import _points
+    from pijax.experiments.finger.figures import _points
 
     task = finger.finger_tap()
     m = task.mj_model
@@ -409,11 +410,8 @@ def test_native_fd2_runs_ddp_as_autodiff_does():
 
 
 def test_study_merges_records_and_keeps_the_lowest_J(tmp_path):
-    from pijax.experiments.finger import (
-        _merge_record,
-        _start_order,
-        multistart_markdown,
-    )
+    from pijax.experiments.finger.report import multistart_markdown
+    from pijax.experiments.finger.study import _merge_record, _start_order
 
     def rec(algo, start, cost, J, model="A"):
         peaks = dict.fromkeys(finger.TENDONS, 1.0) | {"FDS": 2.0 + start}
@@ -463,8 +461,6 @@ def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
     the largest decreasing step) it rejected every step and stalled at a cost
     of 20.3 after 75 iterations. So it runs in a subprocess with a timeout: a
     hang fails."""
-    import subprocess
-    import sys
     import textwrap
 
     code = textwrap.dedent(
@@ -473,7 +469,7 @@ def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
         jax.config.update("jax_enable_x64", True)
         from pijax import envs
         from pijax.runner import trajopt
-        from pijax.experiments.finger import compose
+        from pijax.experiments.finger.study import compose
         from pijax.trajopt import STATUS_NAMES
         cfg = compose("finger_tap", ["task.moment_arms=A",
                       "algo.derivatives=native_fd"])
@@ -485,13 +481,7 @@ def test_runner_ilqg_native_fd_solves_the_full_finger_tap():
               task.limit_excess_deg(r.X).max())
         """
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        timeout=240,
-        cwd=pathlib.Path(__file__).resolve().parents[1],
-    )
+    out = run_python(code, timeout=240)
     assert out.returncode == 0, out.stderr[-2000:]
     (barrier,) = (line.split() for line in out.stdout.strip().splitlines())
     assert barrier[0] == "converged", out.stdout

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import ast
 import pathlib
+import re
 import tomllib
 from collections import defaultdict
 
@@ -203,6 +204,26 @@ def test_no_import_circles():
     assert not cycles, "\n".join(lines)
 
 
+# Circles that function-level imports close, in modules other work of issue 32
+# owns (the runner's grid <-> run, the solver's fddp <-> solver, pijax's
+# provenance <-> __init__): listed so that a new one fails; a stale entry fails.
+PENDING_LOCAL_CIRCLES = {
+    ("pijax", "pijax._xla", "pijax.provenance"),
+    ("pijax.runner.grid", "pijax.runner.run"),
+    ("pijax.trajopt.fddp", "pijax.trajopt.solver"),
+}
+
+
+def test_no_circles_through_function_level_imports():
+    """A function-level import still closes a circle (it only defers it): none
+    beyond the pending ones, and none through the tasks or the studies."""
+    found = {tuple(c) for c in _cycles(_graph(local=True))}
+    new = sorted(found - PENDING_LOCAL_CIRCLES)
+    assert not new, "circles: " + "; ".join(" <-> ".join(c) for c in new)
+    stale = sorted(PENDING_LOCAL_CIRCLES - found)
+    assert not stale, f"fixed, remove from PENDING_LOCAL_CIRCLES: {stale}"
+
+
 # Which wings each wing may import (its own included).
 ALLOWED = {
     "core": {"core", "configs"},
@@ -269,29 +290,28 @@ def _all_python_files():
     return files
 
 
+# A file can hold a bare import only if one of its lines matches (the files
+# that do not are not parsed: this keeps the scan of ~200 files fast).
+_MAYBE_BARE = re.compile(
+    rf"^\s*(import\s[^\n]*\b({'|'.join(BARE)})\b|from\s+({'|'.join(BARE)})\b)"
+    r"|import_module\(|__import__\(",
+    re.MULTILINE,
+)
+
+
 def test_no_bare_top_level_imports():
     """``envs``, ``experiments``, ``configs``, ``runner`` are folders, not import
     names: every file (tests, benchmarks and docs too) imports ``pijax.<name>``."""
     bad = []
     for path in _all_python_files():
-        for node in ast.walk(_parse(path)):
+        text = path.read_text()
+        if not _MAYBE_BARE.search(text):
+            continue
+        for node in ast.walk(ast.parse(text, filename=str(path))):
             name = _bare_import(node)
             if name:
                 bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: {name}")
     assert not bad, "\n".join(bad)
-
-
-def _defined_names(tree: ast.AST) -> set[str]:
-    """Names a module defines itself (functions, classes, assignments)."""
-    out = set()
-    for node in tree.body:
-        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
-            out.add(node.name)
-        elif isinstance(node, ast.Assign | ast.AnnAssign):
-            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
-            for t in targets:
-                out |= {n.id for n in ast.walk(t) if isinstance(n, ast.Name)}
-    return out
 
 
 def _attributes_of(tree: ast.AST, bound: str) -> set[str]:
@@ -323,8 +343,12 @@ PENDING_BACK_UP = {
 }
 
 
+# What any module object has: reading them does not use the ``__init__``'s code.
+MODULE_ATTRS = {"__doc__", "__file__", "__path__", "__name__", "__spec__"}
+
+
 def test_no_arrow_back_up():
-    """A submodule never takes a name its own package's ``__init__`` defines
+    """A submodule never takes a name from its own package's ``__init__``
     (``from pijax.envs import quiet_mujoco`` in ``envs/physics.py``, or
     ``envs.quiet_mujoco()`` after ``from pijax import envs`` in
     ``envs/brax_envs.py``): the ``__init__`` imports its submodules. Taking the
@@ -334,14 +358,14 @@ def test_no_arrow_back_up():
         if _is_package(m):
             continue
         parent = m.rpartition(".")[0]
-        own = _defined_names(TREES[parent])
         for target, line, _, name in found:
-            if target == parent and name in own:
+            if target == parent and name is not None:  # not a submodule
                 bad[f"{m} imports {parent}.{name}"] = _where(m, line)
         base = parent.rpartition(".")[0]
         for line, bound in _package_bindings(TREES[m], base, parent):
-            for attr in sorted(_attributes_of(TREES[m], bound) & own):
-                bad[f"{m} imports {parent}.{attr}"] = _where(m, line)
+            for attr in sorted(_attributes_of(TREES[m], bound)):
+                if f"{parent}.{attr}" not in MODULES and attr not in MODULE_ATTRS:
+                    bad[f"{m} imports {parent}.{attr}"] = _where(m, line)
     new = [
         f"{where}: {what}" for what, where in bad.items() if what not in PENDING_BACK_UP
     ]

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pijax.experiments import reproduce
-from pijax.experiments.repro import configs, metrics, tuning
+from pijax.experiments.kit import configs, metrics
+from pijax.experiments.repro import study, tuning
 
 
 @pytest.mark.slow
 def test_fig6_1_writes_figures_tables_and_both_pi2_rows(tmp_path):
-    res = reproduce.fig6_1(tmp_path, runs=2, updates=3, algos=("pi2", "pi2_literal"))
+    res = study.fig6_1(tmp_path, runs=2, updates=3, algos=("pi2", "pi2_literal"))
     out = tmp_path / "fig6_1"
     for name in ("fig6_1ab.png", "fig6_1c.png", "fig6_1d.png", "summary.md"):
         assert (out / name).stat().st_size > 0
@@ -21,18 +21,16 @@ def test_fig6_1_writes_figures_tables_and_both_pi2_rows(tmp_path):
     assert res["results"]["pi2"].curve.shape == (2, 4)
     assert res["results"]["pi2"].rollouts[-1] == 3 * 10  # 10 new (+ 5 reused)
     assert res["results"]["pi2_literal"].rollouts[-1] == 3 * 15
-    two = reproduce._load_curves(out / "curves_2rollouts.npz")
+    two = study._load_curves(out / "curves_2rollouts.npz")
     assert two["pi2"].rollouts[-1] == 3 * 2
 
 
 @pytest.mark.slow
 def test_fig6_3_table_lists_thesis_numbers_beside_ours(tmp_path):
-    res = reproduce.fig6_3(
-        tmp_path, runs=2, updates=2, dofs=(2,), algos=("pi2", "gpomdp")
-    )
+    res = study.fig6_3(tmp_path, runs=2, updates=2, dofs=(2,), algos=("pi2", "gpomdp"))
     text = (tmp_path / "fig6_3" / "summary.md").read_text()
     assert "98000 ± 5000" in text and "128000 ± 2000" in text
-    from pijax.experiments.repro import report
+    from pijax.experiments.kit import report
 
     got = res["by_dof"][2]["gpomdp"].final
     assert report.fmt(got.mean(), got.std()) in text
@@ -126,3 +124,12 @@ def test_the_committed_tuned_values_are_what_the_tuning_chose():
                 assert np.isclose(float(algo_cfg[k]), data["rows"][0][k], rtol=1e-5)
         checked += 1
     assert checked >= 5 * 7 or not paths
+
+
+def test_reproduce_is_the_repro_command():
+    """``python -m pijax.experiments.reproduce`` (the README's older name, the
+    committed results' provenance lines) runs the package's own command line."""
+    from pijax.experiments import reproduce
+    from pijax.experiments.repro import __main__ as repro_main
+
+    assert reproduce.main is repro_main.main

@@ -12,34 +12,13 @@ validation path (nothing is compiled); a few go through the CLI.
 import json
 import os
 import pathlib
-import subprocess
 import sys
 
 import numpy as np
 import pytest
-from pijax.experiments.repro import configs
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-
-def _cli(*args, cwd, umask=None):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    old = os.umask(umask) if umask is not None else None  # the child inherits it
-    try:
-        return subprocess.run(
-            [sys.executable, "-m", "pijax.runner.run", *args],
-            cwd=cwd,
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=300,
-        )
-    finally:
-        if old is not None:
-            os.umask(old)
-
-
-_compose = configs.composed
+from helpers import ROOT, run_python
+from helpers import composed as _compose
+from helpers import run_cli as _cli
 
 
 def _snapshot(folder: pathlib.Path) -> dict:
@@ -442,13 +421,6 @@ def test_make_task_refuses_unknown_keys_but_keeps_real_type_errors(monkeypatch):
 
 def test_mjx_import_notices_stay_off_stdout():
     code = "import pijax.envs.physics, pijax.envs.trajopt_tasks; from mujoco import mjx"
-    r = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=ROOT,
-        env=dict(os.environ, PYTHONPATH=str(ROOT)),
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    r = run_python(code, cwd=ROOT)
     assert r.returncode == 0, r.stderr
     assert r.stdout == ""

@@ -17,22 +17,20 @@ without editing this file:
 import json
 import math
 import os
-import pathlib
 from types import SimpleNamespace
 
 import jax
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
+from helpers import composed
 from pijax.envs import arms, kinematic
 from pijax.envs import metrics as task_metrics
 from pijax.envs.metrics import summarise
 from pijax.runner import policy_search, trajopt
-from pijax.runner.run import _plain, build
+from pijax.runner.run import build
 
 from pijax import envs
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 CHEAPEST = {"episodic": "reach_1dof", "trajopt": "unicycle"}  # to compile, per kind
 
 
@@ -51,14 +49,9 @@ RUNNER_TASKS = (
 )
 
 
-def _compose(overrides):
-    with initialize_config_dir(version_base=None, config_dir=str(ROOT / "configs")):
-        return _plain(compose("config", overrides=overrides))
-
-
 def _tiny_overrides(name: str) -> list[str]:
     """Smallest runner settings of ``task=name`` (algorithm by the task's kind)."""
-    task_cfg = _compose([f"task={name}"])["task"]
+    task_cfg = composed([f"task={name}"])["task"]
     if envs.TASKS[name].kind == "episodic":
         out = ["algo=pi2", "runs=2", "updates=1", "checkpoint_every=1"]
         out += ["progress=false", "algo.rollouts=2", "algo.reuse=0"]
@@ -90,7 +83,7 @@ def _numbers(tree) -> list[float]:
 @pytest.mark.slow
 def test_every_registered_task_reports_numbers_of_its_own():
     for name, entry in sorted(envs.TASKS.items()):
-        task = envs.make_task(name, **_compose([f"task={name}"])["task"])
+        task = envs.make_task(name, **composed([f"task={name}"])["task"])
         if entry.kind == "episodic":
             thetas = np.stack([task.initial_theta(jax.random.PRNGKey(0))] * 2)
             tm = task_metrics.for_runs(task, thetas, [1.0, 2.0])
@@ -122,7 +115,7 @@ def test_every_registered_task_reports_numbers_of_its_own():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", RUNNER_TASKS)
 def test_runner_writes_task_metrics(name, tmp_path):
-    cfg = _compose(_tiny_overrides(name))
+    cfg = composed(_tiny_overrides(name))
     family, task, obj, params = build(cfg)
     if family == "policy_search":
         policy_search.run(cfg, tmp_path, task, obj, params)

@@ -13,7 +13,8 @@ import json
 import pathlib
 import sys
 
-from pijax.experiments.repro import report, tuning
+from pijax.experiments.kit import configs, report
+from pijax.experiments.repro import tuning
 from pijax.runner import io
 
 import pijax  # noqa: F401  (XLA flags first)
@@ -71,7 +72,7 @@ def write_readme(out=pathlib.Path("results/tuning")) -> None:
     report.write(out / "README.md", lines)
 
 
-TUNED = pathlib.Path(__file__).resolve().parents[2] / "configs" / "tuned"
+TUNED = configs.CONFIGS / "tuned"
 HEADER = """# @package algo
 # {algo} on {task}: tuned values, applied through the root config's
 # defaults list (optional tuned: ${{algo}}_${{task}}); command-line overrides win.

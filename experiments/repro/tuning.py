@@ -29,7 +29,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from pijax.experiments.repro import configs, metrics
+from pijax.experiments.kit import configs, metrics
 from pijax.runner.registry import get_algorithm
 
 from pijax import envs

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pathlib
 
 import numpy as np
-from pijax.experiments.repro import metrics
-from pijax.experiments.repro.figures import LABELS
+from pijax.experiments.kit import metrics
+from pijax.experiments.kit.figures import LABELS
 from pijax.runner import io
 
 # thesis 6.4.3 table: final cost mean, std for 2, 10, 50 DOF

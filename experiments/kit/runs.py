@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from pijax.experiments.repro import configs
+from pijax.experiments.kit import configs
 from pijax.runner.registry import get_algorithm
 
 from pijax import envs
