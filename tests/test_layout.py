@@ -9,12 +9,13 @@ One import package, ``pijax``, holds three wings (``pyproject.toml``'s
 - the studies: ``pijax.experiments`` (``experiments/``), the thesis's figures.
 
 Arrows point one way: studies -> app -> library (envs -> pijax core). These
-tests read every ``.py`` file with :mod:`ast` (nothing is imported, so the
-whole file runs in well under a second), resolve each ``import`` statement to
-the module it loads, and check:
+tests read every ``.py`` file with :mod:`ast` (nothing is imported: about
+3 s on a loaded 2-core machine), resolve each ``import`` statement to the
+module it loads, and check:
 
 - no circle among module-level imports (a strongly connected component of
-  more than one module), printed module by module;
+  more than one module), printed module by module, and no circle closed
+  through function-level imports beyond the pending ones listed here;
 - the wing direction, module-level and function-level imports alike;
 - Hydra / OmegaConf imported only by the app and the studies;
 - no file in the repository imports the bare names ``envs``, ``experiments``,
