@@ -41,9 +41,7 @@ import time
 
 import jax
 import jax.numpy as jnp
-import mujoco
 import numpy as np
-from pijax.envs import gap_jump
 from pijax.experiments.kit import configs
 from pijax.runner import io, plots
 from pijax.runner.plot_base import pyplot
@@ -210,6 +208,7 @@ def seed_study(
 
 def jump_frames(task, qpos: np.ndarray, n_frames: int, size=(360, 200)):
     """Side-view RGB frames of ``qpos: [T, nq]`` (``None`` without OpenGL)."""
+    import mujoco  # lazy: MuJoCo reads MUJOCO_GL when first imported: main() sets it
 
     try:
         renderer = mujoco.Renderer(task.model, height=size[1], width=size[0])
@@ -237,8 +236,8 @@ def drawn_frames(task, qpos: np.ndarray, n_frames: int, size=(360, 200)):
     MuJoCo's geom positions (``mj_kinematics``): the x-z outline of the
     platforms, the torso box, the leg capsules and the feet. For machines
     without an OpenGL context (:func:`jump_frames` returns ``None``)."""
-    # lazy: matplotlib (0.3 s) only when a figure is drawn
-    from matplotlib.patches import Circle, Polygon
+    import mujoco  # lazy: MuJoCo reads MUJOCO_GL when first imported: main() sets it
+    from matplotlib.patches import Circle, Polygon  # lazy: matplotlib only for figures
 
     plt = pyplot()
 
@@ -396,6 +395,8 @@ def agreement(thetas: dict[str, np.ndarray], noisy: int = 3, seed: int = 0) -> l
     first time it exceeds each of :data:`AGREE_LEVELS`, the geoms in contact
     (native) at the first of those times, and the final nose difference.
     """
+    import mujoco  # lazy: MuJoCo reads MUJOCO_GL when first imported: main() sets it
+    from pijax.envs import gap_jump  # lazy: imports MuJoCo (see above)
 
     jax.config.update("jax_enable_x64", True)
     cfg = compose("pi2")["task"]
@@ -528,6 +529,7 @@ def diagnose(finals: np.ndarray, batches: int = 20, seed: int = 0, points: int =
 
 def contact_names(task, data, qpos) -> list[str]:
     """Geom pairs in contact (native MuJoCo) at ``qpos``."""
+    import mujoco  # lazy: MuJoCo reads MUJOCO_GL when first imported: main() sets it
 
     data.qpos[:] = qpos
     mujoco.mj_forward(task.model, data)

@@ -408,6 +408,50 @@ def test_function_local_imports_say_why():
     assert not bad, "\n".join(bad)
 
 
+def _sets_mujoco_gl(tree: ast.AST) -> bool:
+    """``os.environ.setdefault("MUJOCO_GL", ...)`` somewhere in the module."""
+    return any(
+        isinstance(n, ast.Call)
+        and getattr(n.func, "attr", None) == "setdefault"
+        and n.args
+        and isinstance(n.args[0], ast.Constant)
+        and n.args[0].value == "MUJOCO_GL"
+        for n in ast.walk(tree)
+    )
+
+
+def _loaded_by_import(module: str) -> set[str]:
+    """Our modules that ``import module`` runs: its module-level imports,
+    transitively, and every parent package's ``__init__`` on the way."""
+    g, seen, todo = _graph(local=False), set(), [module]
+    while todo:
+        m = todo.pop()
+        if m in seen:
+            continue
+        seen.add(m)
+        parts = m.split(".")
+        todo += [".".join(parts[:i]) for i in range(1, len(parts))]
+        todo += sorted(g.get(m, ()))
+    return {m for m in seen if m in MODULES}
+
+
+def test_studies_that_choose_mujoco_gl_import_mujoco_after_it():
+    """The studies that render (``arms``, ``gap_jump``) set ``MUJOCO_GL`` in
+    ``main``; MuJoCo reads it once, at its first import. So importing such a
+    module must not import MuJoCo (a hoisted ``import mujoco`` anywhere in
+    what it loads would make the choice come too late)."""
+    setters = [m for m, t in TREES.items() if _sets_mujoco_gl(t)]
+    assert setters, "no module sets MUJOCO_GL (the check would be vacuous)"
+    bad = [
+        f"{_where(m, line)}: {m} imports {target} (loaded by {s})"
+        for s in setters
+        for m in sorted(_loaded_by_import(s))
+        for target, line, local, _ in IMPORTS[m]
+        if not local and target.split(".")[0] == "mujoco"
+    ]
+    assert not bad, "\n".join(bad)
+
+
 def test_pyproject_lists_every_package():
     """Every folder with an ``__init__.py`` under the mapped folders is in
     pyproject's ``packages`` (a wheel would silently leave it out)."""
