@@ -12,14 +12,11 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import inspect
-import logging
 from collections.abc import Callable, Iterable
 from typing import Any
 
 from pijax.envs import kinematic, rhythmic
 from pijax.envs._mujoco import quiet_mujoco
-
-log = logging.getLogger(__name__)
 
 # Keys of a task config that belong to the runner, not to the task constructor.
 RUNNER_KEYS = ("name", "updates")
