@@ -1,14 +1,17 @@
 """Config nodes generated from the library's own defaults (one source each).
 
-The model-based solvers, path-integral control and MPPI take their settings
-from library objects whose signatures state every default:
-:class:`pijax.trajopt.SolverConfig` and :func:`pijax.trajopt.solver_params`,
-:class:`pijax.pi_control.PIControlConfig`, :func:`pijax.pi_control.pi_control_params`
-and :data:`pijax.pi_control.ITERATIONS`, :class:`pijax.mppi.MPPIConfig` and
-:func:`pijax.mppi.mppi_params`, :class:`pijax.pi2.PI2Config` and
-:func:`pijax.pi2.pi2_params`. This module turns them into the base config
-files ``configs/algo/_<base>.yaml``, which the algorithm files pull in through
-their defaults list and then restate only what they change::
+Every algorithm's and every task's settings are taken from library objects
+whose signatures state each default: the solvers' :class:`pijax.trajopt.
+SolverConfig` and :func:`pijax.trajopt.solver_params`, path-integral control's
+:class:`pijax.pi_control.PIControlConfig`, :func:`pijax.pi_control.
+pi_control_params` and :data:`pijax.pi_control.ITERATIONS`, MPPI's
+:class:`pijax.mppi.MPPIConfig` and :func:`pijax.mppi.mppi_params`, each
+learner's config dataclass and params builder (:data:`pijax.LEARNERS`, with
+its entry's ``defaults``), and each task's constructor and settings dataclass
+(:data:`TASK_SOURCES`). This module turns them into the base config files
+``configs/algo/_<base>.yaml`` and ``configs/task/_<task>.yaml``, which the
+algorithm and task files pull in through their defaults list and then restate
+only what they change (``tests/test_config_nodes.py`` walks every node)::
 
     python -m pijax.runner.schema          # rewrite the generated files
     python -m pijax.runner.schema --check  # exit 1 if one is stale (CI's test)
@@ -22,17 +25,50 @@ library's names except where :data:`RENAMES` says otherwise (``samples`` for
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import inspect
+import json
 import math
 import pathlib
 import sys
 
-ALGO_DIR = pathlib.Path(__file__).resolve().parents[1] / "configs" / "algo"
+CONFIGS = pathlib.Path(__file__).resolve().parents[1] / "configs"
+ALGO_DIR = CONFIGS / "algo"
 
-# library name -> config key
+# library name -> config key (algorithm nodes only; task keys are the library's)
 RENAMES = {"n_samples": "samples", "n_rollouts": "rollouts", "n_reuse": "reuse"}
 
-# The runner's keys of each family, with their defaults (not library settings).
+# The base node of each learner (pijax.LEARNERS): learners made from the same
+# config dataclass, params builder and entry defaults share one.
+LEARNER_BASES = {
+    "pi2": "pi2",
+    "pi2_literal": "pi2_literal",
+    "pi2_cma": "pi2_cma",
+    "pibb": "pibb",
+    "cmaes": "cmaes",
+    "power": "power",
+    "fd": "pg",
+    "reinforce": "pg",
+    "gpomdp": "pg",
+    "enac": "pg",
+}
+# The base node of the other algorithms (the model-based solvers share one).
+ALGO_BASES = {
+    "ilqr": "solver",
+    "ilqg": "solver",
+    "ddp": "solver",
+    "sddp": "solver",
+    "fddp": "solver",
+    "pi_control": "pi_control",
+    "mppi": "mppi",
+    **LEARNER_BASES,
+}
+
+# U of PI2's linear noise annealing: the run's own length
+_RUN_LENGTH = {"updates": "${updates}"}
+# The runner's keys of each algorithm base, with their defaults (not library
+# settings). Task bases have none: a task file's runner keys (``updates``,
+# the thesis's run length) are its own.
 RUNNER_KEYS = {
     "solver": {
         # precision of a model-based solve: float64 as crocoddyl (the root
@@ -45,33 +81,100 @@ RUNNER_KEYS = {
         "horizon": 50,  # planning horizon (control steps)
         "steps": None,  # closed-loop steps (null: the task's horizon)
     },
-    "pi2": {
-        # U of PI2's linear noise annealing: the run's own length
-        "updates": "${updates}",
-    },
+    "pi2": _RUN_LENGTH,
+    "pi2_literal": _RUN_LENGTH,
+    "pi2_cma": {},
+    "pibb": {},
+    "cmaes": {},
+    "power": {},
+    "pg": {},
 }
 
 
+_KINEMATIC = ("reach_1dof", "viapoint_1dof", "viapoint_ndof")
+_TRAJOPT = ("pendulum", "cartpole", "unicycle", "cart_double_pendulum")
+_ARMS = ("arm3_waypoints", "arm6_waypoint", "door")
+# Each task's library objects ("module:attribute"; a pair names a function and
+# the argument whose default instance holds more settings) and the constructor
+# arguments that are not config keys. Every registered task has one.
+TASK_SOURCES = {
+    # the settings' null keys take the preset's value (envs/kinematic.py)
+    **{
+        t: (("pijax.envs.kinematic:DMPTaskSettings", f"pijax.envs.kinematic:{t}"),)
+        for t in _KINEMATIC
+    },
+    **{t: ((f"pijax.envs.trajopt_tasks:{t}",),) for t in _TRAJOPT},
+    "mjcf": (("pijax.envs.mjcf_task:mjcf_task",),),
+    "mjcf_dmp": (("pijax.envs.mjcf_task:mjcf_task", "pijax.mjcf:DMPSettings"),),
+    "finger_flex": (("pijax.envs.finger:finger",), {"movement"}),
+    "finger_tap": (("pijax.envs.finger:finger",), {"movement"}),
+    # an arm's own ArmSettings (its duration): its factory's default
+    **{
+        t: (((f"pijax.envs.arms:{t}", "settings"), f"pijax.envs.arms:{t}"),)
+        for t in _ARMS
+    },
+    "gap_jump": (("pijax.envs.gap_jump:GapJumpSettings",),),
+    "rhythmic_viapoint": (("pijax.envs.rhythmic:RhythmicTaskSettings",),),
+}
+TASK_BASES = tuple(TASK_SOURCES)
+
+
+def _resolve(spec):
+    """The library object named ``"module:attribute"`` (or ``(function,
+    argument)``: that argument's default)."""
+
+    if isinstance(spec, tuple):
+        fn, arg = spec
+        return inspect.signature(_resolve(fn)).parameters[arg].default
+    module, _, attr = spec.partition(":")
+    # lazy: the task modules load MuJoCo; only the base asked for is imported
+    return getattr(importlib.import_module(module), attr)
+
+
+def _task_sources(task: str):
+    """The library objects behind task ``task``'s config keys, and the
+    constructor arguments that are not config keys."""
+    if task not in TASK_SOURCES:
+        raise ValueError(f"unknown task base {task!r}; valid: {', '.join(TASK_BASES)}")
+    specs, *skip = TASK_SOURCES[task]
+    return [_resolve(s) for s in specs], {"settings", *(skip[0] if skip else ())}
+
+
+BASES = (*RUNNER_KEYS, *(f"task/{t}" for t in TASK_BASES))
+
+
+def _learner_sources(name: str):
+    from pijax.learners import _FILLED, learner_entry  # lazy: loads JAX
+
+    entry = learner_entry(name)
+    return [entry.config, entry.params], set(_FILLED), dict(entry.defaults)
+
+
+def _learner_of(base: str) -> str:
+    return next(n for n, b in LEARNER_BASES.items() if b == base)
+
+
 def _sources(base: str):
-    """The library objects whose defaults make the ``base`` node, in order."""
+    """``(library objects, names to skip, entry defaults)`` behind ``base``
+    (an algorithm base, or ``task/<name>``)."""
+    if base.startswith("task/"):
+        return (*_task_sources(base.removeprefix("task/")), {})
     if base == "solver":
+        # lazy: loads JAX (this module's tables need none of it)
         from pijax.trajopt import SolverConfig, solver_params
 
-        return [SolverConfig, solver_params], {"variant"}
+        return [SolverConfig, solver_params], {"variant"}, {}
     if base == "pi_control":
-        from pijax import pi_control as pc
+        from pijax import pi_control as pc  # lazy: loads JAX
 
-        return [pc.PIControlConfig, pc.pi_control_params, pc], set()
+        return [pc.PIControlConfig, pc.pi_control_params, pc], set(), {}
     if base == "mppi":
-        from pijax import mppi
+        from pijax import mppi  # lazy: loads JAX
 
-        return [mppi.MPPIConfig, mppi.mppi_params], set()
-    if base == "pi2":
-        from pijax import pi2
-
-        # task: the builder's shape check (issue 33), not a setting
-        return [pi2.PI2Config, pi2.pi2_params], {"task"}
-    raise ValueError(f"unknown base node {base!r}; valid: {', '.join(RUNNER_KEYS)}")
+        return [mppi.MPPIConfig, mppi.mppi_params], set(), {}
+    if base in LEARNER_BASES.values():
+        return _learner_sources(_learner_of(base))
+    raise ValueError(f"unknown base node {base!r}; valid: {', '.join(BASES)}")
 
 
 def _plain_default(value):
@@ -82,37 +185,42 @@ def _plain_default(value):
     return value
 
 
+def _items(src) -> list[tuple[str, object]]:
+    """``(name, default)`` of a dataclass's fields, a dataclass instance's
+    values or a function's arguments with a default."""
+    if inspect.ismodule(src):  # pijax.pi_control.ITERATIONS
+        return [("iterations", src.ITERATIONS)]
+    if dataclasses.is_dataclass(src) and not isinstance(src, type):
+        return [(f.name, getattr(src, f.name)) for f in dataclasses.fields(src)]
+    if dataclasses.is_dataclass(src):
+        return [(f.name, f.default) for f in dataclasses.fields(src)]
+    return [
+        (p.name, p.default)
+        for p in inspect.signature(src).parameters.values()
+        if p.default is not inspect.Parameter.empty
+    ]
+
+
 def library_defaults(base: str) -> dict:
     """``{config key: default}`` of the library objects behind ``base``
     (arguments without a default, such as ``lam`` or ``noise``, are left out:
     the algorithm's file must give them)."""
-    sources, skip = _sources(base)
+    sources, skip, overlay = _sources(base)
     out: dict = {}
     for src in sources:
-        if inspect.ismodule(src):  # pijax.pi_control.ITERATIONS
-            out["iterations"] = src.ITERATIONS
-            continue
-        if dataclasses.is_dataclass(src):
-            items = [(f.name, f.default) for f in dataclasses.fields(src)]
-        else:
-            items = [
-                (p.name, p.default)
-                for p in inspect.signature(src).parameters.values()
-                if p.default is not inspect.Parameter.empty
-            ]
-        for name, default in items:
+        for name, default in _items(src):
             if name not in skip:
-                out[RENAMES.get(name, name)] = _plain_default(default)
+                value = overlay.get(name, default)
+                out[RENAMES.get(name, name)] = _plain_default(value)
     return out
 
 
 def node(base: str) -> dict:
     """The base node: the library's defaults and the family's runner keys."""
-    return {**library_defaults(base), **RUNNER_KEYS[base]}
+    return {**library_defaults(base), **RUNNER_KEYS.get(base, {})}
 
 
 def _yaml_value(value) -> str:
-    import json
 
     if value is None:
         return "null"
@@ -122,16 +230,21 @@ def _yaml_value(value) -> str:
         mantissa, e, exponent = repr(value).partition("e")
         mantissa = mantissa if "." in mantissa else f"{mantissa}.0"
         return f"{mantissa}{e}{exponent}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_yaml_value(v) for v in value) + "]"
     return json.dumps(value)
 
 
 def render(base: str) -> str:
-    """The text of ``configs/algo/_<base>.yaml``."""
+    """The text of ``configs/algo/_<base>.yaml`` (``configs/task/_<name>.yaml``
+    for ``task/<name>``)."""
     lines = ["# GENERATED by `python -m pijax.runner.schema` from the defaults of"]
     lines += [f"#   {name}" for name in _source_names(base)]
+    files = "Task" if base.startswith("task/") else "Algorithm"
     lines += [
-        "# Do not edit: change the library, then regenerate. Algorithm files pull",
-        f"# this in (defaults: [_{base}, _self_]) and restate only what they change.",
+        f"# Do not edit: change the library, then regenerate. {files} files pull",
+        f"# this in (defaults: [{path(base).stem}, _self_]) and restate only what "
+        "they change.",
     ]
     lib = library_defaults(base)
     for key, value in node(base).items():
@@ -141,26 +254,33 @@ def render(base: str) -> str:
 
 
 def _source_names(base: str) -> list[str]:
-    sources, _ = _sources(base)
+    sources, _, overlay = _sources(base)
     names = []
     for src in sources:
         if inspect.ismodule(src):
             names.append(f"{src.__name__}.ITERATIONS")
+        elif not isinstance(src, type) and dataclasses.is_dataclass(src):
+            cls = type(src)
+            names.append(f"{cls.__module__}.{cls.__qualname__} (the task's own)")
         else:
             names.append(f"{src.__module__}.{src.__qualname__}")
+    if overlay:
+        name = _learner_of(base)
+        names.append(f"pijax.learners.LEARNERS[{name!r}].defaults")
     return names
 
 
 def path(base: str) -> pathlib.Path:
+    """The generated file of ``base``."""
+    if base.startswith("task/"):
+        return CONFIGS / "task" / f"_{base.removeprefix('task/')}.yaml"
     return ALGO_DIR / f"_{base}.yaml"
 
 
 def stale() -> list[str]:
     """Names of the generated files that differ from what the library gives."""
     return [
-        b
-        for b in RUNNER_KEYS
-        if not path(b).is_file() or path(b).read_text() != render(b)
+        b for b in BASES if not path(b).is_file() or path(b).read_text() != render(b)
     ]
 
 
@@ -177,7 +297,7 @@ def main(argv: list[str] | None = None) -> int:
     if argv:
         print("usage: python -m pijax.runner.schema [--check]", file=sys.stderr)
         return 2
-    for b in RUNNER_KEYS:
+    for b in BASES:
         path(b).write_text(render(b))
         print(path(b))
     return 0

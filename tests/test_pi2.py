@@ -282,24 +282,23 @@ def test_default_noise_annealing_is_the_labs_linear_schedule():
 
 
 def test_the_config_files_restate_no_pi2_default():
-    """configs/algo/_pi2.yaml is the library's defaults (pijax.runner.schema,
-    the untuned noise included since issue 31); pi2.yaml adds nothing,
-    pi2_literal.yaml only the literal reading's three deviations."""
+    """configs/algo/_pi2.yaml and _pi2_literal.yaml are the library's defaults
+    (pijax.runner.schema, the untuned noise included since issue 31; the
+    literal reading's three deviations are pijax.LEARNERS["pi2_literal"]'s,
+    issue 32); pi2.yaml and pi2_literal.yaml add nothing."""
     from omegaconf import OmegaConf
     from pijax.runner import schema
     from pijax.runner.run import CONFIGS
 
     node = schema.node("pi2")
     assert node["rollouts"] == 10 and node["reuse"] == 5 and node["anneal"] == "linear"
-    for name, own in (
-        ("pi2", set()),
-        ("pi2_literal", {"rollouts", "reuse", "anneal"}),
-    ):
+    literal = schema.node("pi2_literal")
+    assert {k for k in node if node[k] != literal[k]} == {"rollouts", "reuse", "anneal"}
+    assert (literal["rollouts"], literal["reuse"], literal["anneal"]) == (15, 0, "none")
+    for name in ("pi2", "pi2_literal"):
         cfg = OmegaConf.to_container(OmegaConf.load(CONFIGS / "algo" / f"{name}.yaml"))
-        assert cfg.pop("defaults") == ["_pi2", "_self_"] and cfg.pop("name") == name
-        assert set(cfg) == own, name
-        for key in own & set(node):
-            assert cfg[key] != node[key], (name, key)
+        assert cfg.pop("defaults") == [f"_{name}", "_self_"] and cfg.pop("name") == name
+        assert cfg == {}, name
 
 
 def test_no_recompilation_across_updates_and_new_params():

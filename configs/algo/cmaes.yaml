@@ -2,7 +2,8 @@
 # covariance; evosax's default CMA-ES parameters for the dimension and
 # population. `noise`: initial step size (a per-block list becomes a
 # coordinate scale, see pijax/cmaes.py).
+defaults:
+  - _cmaes  # every key with its library default (generated: runner/schema.py)
+  - _self_
+
 name: cmaes
-rollouts: 15  # population size
-std_min: 1.0e-8           # step-size floor (evosax's 0 underflows in float32)
-noise: 0.1

@@ -5,7 +5,7 @@
 # Every solver setting is the library's: configs/algo/_solver.yaml, generated
 # from pijax.trajopt.SolverConfig and solver_params (python -m pijax.runner.schema).
 defaults:
-  - _solver
+  - _solver  # every key with its library default (generated: runner/schema.py)
   - _self_
 
 name: fddp

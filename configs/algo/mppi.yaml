@@ -7,7 +7,7 @@
 # samples 256, 1 iteration per step, no smoothing, white noise, fixed
 # temperature lam) are Williams et al.'s; the runner deviates as follows.
 defaults:
-  - _mppi
+  - _mppi  # every key with its library default (generated: runner/schema.py)
   - _self_
 
 name: mppi

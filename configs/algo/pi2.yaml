@@ -6,7 +6,7 @@
 # exploration std: the library's untuned default 0.1, tuned per task in
 # configs/tuned/pi2_<task>.yaml (as the thesis tuned noise per task).
 defaults:
-  - _pi2
+  - _pi2  # every key with its library default (generated: runner/schema.py)
   - _self_
 
 name: pi2

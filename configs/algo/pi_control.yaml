@@ -15,7 +15,7 @@
 # gamma, state_dependent_G): see pijax.pi_control.PIControlConfig and
 # pi_control_params.
 defaults:
-  - _pi_control
+  - _pi_control  # every key with its library default (generated: runner/schema.py)
   - _self_
 
 name: pi_control

@@ -8,7 +8,7 @@
 # max_iterations=1000, x64=true (float64, as crocoddyl). Override any of them:
 # algo.box=clamp_step algo.derivatives=mjx_autodiff.
 defaults:
-  - _solver
+  - _solver  # every key with its library default (generated: runner/schema.py)
   - _self_
 
 name: sddp

@@ -15,28 +15,13 @@
 # default. Running terms are weighted by dmp_dt / 0.01 s (1 at 10 ms).
 # The DMPs, PI2 and the running cost use dmp_dt; the PD servo and the
 # physics run at dt.
+defaults:
+  - _gap_jump  # every key with its library default (generated: runner/schema.py)
+  - _self_
+
 name: gap_jump
 updates: 19
-physics: native         # native | mjx
-duration: 1.0           # s (not stated in the thesis)
-dt: 0.002               # servo and physics step: 500 Hz
-dmp_dt: 0.01            # DMP, PI2 and running-cost step (CLMC PI2 code: 10 ms); 100 steps
-n_basis: 50             # thesis: 50 basis functions per DOF
 alpha_x: 4.0            # issue 14 (issue 30's rule 2, null: alpha_z / 3)
 time_constant: 1.0      # s, issue 14 (rule 2, null: duration / 0.5)
-formulation: ijspeert2013   # g = y0 for a jump: the thesis form degenerates
-gap: 0.14               # m, thesis Fig. 6.5
 goal_beyond: 0.442      # m beyond the far edge, issue 14: 15 cm past the demo's nose (rule 4, null: the resting body's length, 0.30 m)
-start_x: -0.13          # body centre; front feet 2.7 cm behind the near edge
-kp: 30.0                # PD gains of every joint (N m/rad, N m s/rad)
-kd: 0.3
-torque_limit: 5.0       # N m per joint
-a1: 1.0e-6              # eq. 6.34, squared DMP forcing term (printed)
 a1_unit: 1.0            # issue 14: a1 as printed (rule 3: 1e-4, envs.gap_jump.a1_unit_by_rule)
-a2: 1.0e-8              # eq. 6.34, 0.5 a2 theta^T theta
-w_roll: 100.0           # eq. 6.35
-roll_max: 0.3
-w_yaw: 100.0            # eq. 6.36
-yaw_max: 0.1
-w_goal: 50000.0         # eq. 6.37
-init_noise: 0.0

@@ -3,12 +3,10 @@
 # (so the solvers default to autodiff derivatives and no box: algo.derivatives=auto,
 # algo.box=auto).
 defaults:
+  - _unicycle  # every key with its library default (generated: runner/schema.py)
+  - _self_
   # the default algorithm of this task: crocoddyl's benchmark anchor; no noise model (algo=... chooses another)
   - override /algo@_global_.algo: ilqr
 
 name: unicycle
 updates: 1              # unused by trajopt (the root config interpolates it)
-horizon: 100            # steps of dt = 0.1 s
-state_weight: 10.0      # w_x: per-step cost 1/2 (w_x^2 |x|^2 + w_u^2 |u|^2)
-control_weight: 1.0     # w_u
-x0: [-1.0, -1.0, 1.0]   # start state; the goal is the origin

@@ -7,8 +7,8 @@
 # (best 0.3: 98, 0.1: 250), then the best 4 for 10 runs: 0.1: 178, 0.3: 265,
 # 0.03: 400, 0.01: 432. Three runs alone pick 0.1 on seed 0 and 0.3 on seed 1.
 rollouts: 5
-reuse: 5
-noise: 0.1
+# reuse: 5 (tuned, equal to the inherited default: not restated)
+# noise: 0.1 (tuned, equal to the inherited default: not restated)
 # constant noise as tuned above (issue 29: not re-measured with annealing;
 # issue 30: not retuned under its constants, results/gap_jump/README.md)
 anneal: none

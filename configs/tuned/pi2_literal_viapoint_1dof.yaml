@@ -3,4 +3,4 @@
 # defaults list (optional tuned: ${algo}_${task}); command-line overrides win.
 # WRITTEN by `python -m pijax.experiments.repro.tune_all --configs` from
 # results/tuning/viapoint_1dof*_pi2_literal.json (rule: results/tuning/README.md).
-noise: 0.1
+# noise: 0.1 (tuned, equal to the inherited default: not restated)
