@@ -32,10 +32,14 @@ import logging
 import pathlib
 from typing import Any
 
+import hydra
 import jax
 import numpy as np
+from hydra.core.hydra_config import HydraConfig
+from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import DictConfig, OmegaConf
-from pijax.runner import io
+from pijax.runner import io, policy_search
+from pijax.runner.job import _plain, build
 
 from pijax import engine
 
@@ -88,8 +92,6 @@ def point_dirname(keys: list[str], values: tuple, overrides=(), exclude=()) -> s
     multirun would start for it (the command line's other overrides less
     ``exclude``, plus ``key=value``, rendered as Hydra's sweeper renders them;
     sorted, joined by commas)."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
     items = [f"{k}={v}" for k, v in zip(keys, values, strict=True)]
     for o in OverridesParser.create().parse_overrides(list(overrides)):
         if o.key_or_group.startswith("grid.") or o.key_or_group in set(exclude):
@@ -100,8 +102,6 @@ def point_dirname(keys: list[str], values: tuple, overrides=(), exclude=()) -> s
 
 def _hydra_overrides() -> tuple[list[str], list[str]]:
     """``(task overrides, override_dirname exclude_keys)`` of the running app."""
-    from hydra.core.hydra_config import HydraConfig
-
     if not HydraConfig.initialized():
         return [], []
     hc = HydraConfig.get()
@@ -126,8 +126,6 @@ def prepare(cfg: DictConfig):
     Raises:
         ValueError: bad grid (see module doc), before any compilation.
     """
-    from pijax.runner.run import _plain, build
-
     grid = OmegaConf.to_container(cfg.grid, resolve=True)
     if not isinstance(grid, dict) or not grid:
         raise ValueError("grid must map settings to lists, e.g. +grid.algo.noise=[..]")
@@ -197,8 +195,6 @@ def run(cfg: DictConfig, out_dir: pathlib.Path, prepared=None) -> list[dict[str,
     Returns:
         The metrics of each point, in the order of :func:`grid_points`.
     """
-    from pijax.runner import policy_search
-
     keys, points, plains, task, learner, stacked = prepared or prepare(cfg)
     base = plains[0]
     res = engine.run_batched(
@@ -239,8 +235,6 @@ def run(cfg: DictConfig, out_dir: pathlib.Path, prepared=None) -> list[dict[str,
 def main(cfg: DictConfig) -> None:
     """The runner's entry for ``+grid.*`` overrides (called by pijax.runner.run,
     which holds the run dir's lock and turns a ``ValueError`` into exit 2)."""
-    import hydra
-
     prepared = prepare(cfg)
     out = pathlib.Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
     out.mkdir(parents=True, exist_ok=True)

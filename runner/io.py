@@ -24,6 +24,8 @@ from typing import Any
 import jax
 import numpy as np
 
+from pijax.provenance import provenance
+
 # The temp-file names of _atomic_write: "." + target + ".p<pid>-" + random + ".tmp"
 # (and, before the pid was part of it, "." + target + "." + random + ".tmp").
 _TMP = re.compile(r"^\..+\.(?:p(?P<pid>\d+)-)?[A-Za-z0-9_]+\.tmp$")
@@ -162,8 +164,6 @@ def with_provenance(metrics: dict, precision: str | None = None) -> dict:
     Returns:
         ``metrics`` itself, so ``write_json(path, with_provenance(m))`` reads.
     """
-    from pijax.provenance import provenance
-
     precision = precision if precision is not None else metrics.get("precision")
     for key, value in provenance(precision).items():
         metrics.setdefault(key, value)

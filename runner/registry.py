@@ -1,8 +1,8 @@
 """Algorithm registry: config names -> how to build the library object.
 
-Hydra stays in ``experiments/``; each entry turns the plain ``algo`` config
-dict into the library's typed settings. ``kind`` names the family runner that
-executes it (``runner/policy_search.py`` for ``"policy_search"``,
+Hydra stays in the entry (:mod:`pijax.runner.run`); each entry turns the
+plain ``algo`` config dict into the library's typed settings. ``kind`` names
+the family runner that executes it (``runner/policy_search.py`` for ``"policy_search"``,
 ``runner/trajopt.py`` for ``"trajopt"``) and must match the task's kind
 (``envs.TASKS[name].kind``: ``"episodic"`` tasks go with ``"policy_search"``).
 """
@@ -12,6 +12,17 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from typing import Any
+
+from pijax.runner import pi_control, trajopt
+
+from pijax.cmaes import check_noise
+from pijax.learners import (
+    LEARNERS,
+    default_params,
+    learner_config,
+    learner_entry,
+    make_learner,
+)
 
 TASK_KIND_FOR_FAMILY = {"policy_search": "episodic", "trajopt": "trajopt"}
 
@@ -55,8 +66,6 @@ def learner_settings(cfg: dict) -> tuple[str, dict, dict]:
     arguments of its params builder (``pijax.default_params``). An absent key
     takes the library's own default (one source per default); ``null`` for
     ``upper_absolute`` means no bound."""
-    from pijax.learners import learner_entry
-
     name = cfg["name"]
     entry = learner_entry(name)
     fields, args = entry.settings(), entry.overrides()
@@ -81,14 +90,10 @@ def learner_settings(cfg: dict) -> tuple[str, dict, dict]:
 
 def _validate_learner(cfg: dict) -> None:
     """Check a learner's settings before the task exists (no JAX work)."""
-    from pijax.learners import learner_config, learner_entry
-
     name, settings, overrides = learner_settings(cfg)
     learner_config(name, **settings)
     entry = learner_entry(name)
     if entry.params_config:  # CMA-ES: its params need the task's dimension
-        from pijax.cmaes import check_noise
-
         if "noise" in overrides:
             check_noise(overrides["noise"])
         return
@@ -96,34 +101,18 @@ def _validate_learner(cfg: dict) -> None:
 
 
 def _build_learner(cfg: dict, task):
-    from pijax.learners import default_params, make_learner
-
     name, settings, overrides = learner_settings(cfg)
     return make_learner(name, task, **settings), default_params(name, task, **overrides)
 
 
 def _learner_entry(name: str) -> AlgoEntry:
-    from pijax.learners import LEARNERS
-
     return AlgoEntry(
         "policy_search", _build_learner, LEARNERS[name].doc, _validate_learner
     )
 
 
-def _build_trajopt(cfg: dict, task):
-    from pijax.runner import trajopt
-
-    return trajopt.build(cfg, task)
-
-
-def _validate_trajopt(cfg: dict) -> None:
-    from pijax.runner import trajopt
-
-    trajopt.settings(cfg)
-
-
 def _trajopt_entry(doc: str) -> AlgoEntry:
-    return AlgoEntry("trajopt", _build_trajopt, doc, validate=_validate_trajopt)
+    return AlgoEntry("trajopt", trajopt.build, doc, validate=trajopt.settings)
 
 
 ALGORITHMS: dict[str, AlgoEntry] = {
@@ -133,33 +122,19 @@ ALGORITHMS: dict[str, AlgoEntry] = {
     "sddp": _trajopt_entry("stochastic DDP, thesis eq. 2.89"),
     "fddp": _trajopt_entry("feasibility-driven DDP (Mastalli et al. 2020)"),
 }
-
-
-def _pi_control_module(attr: str):
-    """``pijax.runner.pi_control.<attr>``, imported only when called (JAX-free
-    registry)."""
-
-    def call(*args):
-        from pijax.runner import pi_control
-
-        return getattr(pi_control, attr)(*args)
-
-    return call
-
-
 ALGORITHMS["pi_control"] = AlgoEntry(
     "trajopt",
-    _pi_control_module("build"),
+    pi_control.build,
     "path-integral control, thesis Table 4.1 / 4.6 / 4.7",
-    validate=_pi_control_module("settings"),
-    run=_pi_control_module("run"),
+    validate=pi_control.settings,
+    run=pi_control.run,
 )
 ALGORITHMS["mppi"] = AlgoEntry(
     "trajopt",
-    _pi_control_module("build_mppi"),
+    pi_control.build_mppi,
     "MPPI, information-theoretic MPC (Williams et al. 2017)",
-    validate=_pi_control_module("mppi_settings"),
-    run=_pi_control_module("run_mppi"),
+    validate=pi_control.mppi_settings,
+    run=pi_control.run_mppi,
 )
 
 

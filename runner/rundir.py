@@ -35,6 +35,9 @@ import pathlib
 import socket
 import sys
 
+from pijax.runner import io
+from pijax.runner.policy_search import hashed_config
+
 LOCK_NAME = ".pijax.lock"
 # Set by the runner's process for a command's jobs (joblib / Slurm workers too).
 SWEEP_ENV = "PIJAX_SWEEP_ID"
@@ -259,9 +262,6 @@ def check_state(cfg: dict, run_dir) -> str:
         removed first) or ``"restart"`` (``resume=true`` without a checkpoint:
         the run starts afresh, see :func:`note_restart`).
     """
-    from pijax.runner import io
-    from pijax.runner.policy_search import hashed_config
-
     run_dir = pathlib.Path(run_dir)
     resume, overwrite = bool(cfg.get("resume")), bool(cfg.get("overwrite"))
     if resume and overwrite:
@@ -383,8 +383,6 @@ def record(sweep_dir, entry: dict) -> None:
     """Put ``entry`` (one job: ``dir``, ``status``, ``exit_code``, ...) into the
     sweep's summary, replacing the entry of the same folder; jobs of other
     processes (joblib workers) write one at a time under a short lock."""
-    from pijax.runner import io
-
     sweep_dir = pathlib.Path(sweep_dir)
     sweep_dir.mkdir(parents=True, exist_ok=True)
     entry = {
