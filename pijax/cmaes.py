@@ -34,7 +34,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from pijax import _validate
-from pijax.learner import Batch, Learner, Samples, build_learner
+from pijax.learner import THESIS_ROLLOUTS, Batch, Learner, Samples, build_learner
 from pijax.task import EpisodicTask
 
 
@@ -46,7 +46,7 @@ class CMAESConfig:
         n_rollouts: population size ``lambda`` (roll-outs per update, >= 2).
     """
 
-    n_rollouts: int = 15
+    n_rollouts: int = THESIS_ROLLOUTS
 
     def __post_init__(self):
         if self.n_rollouts < 2:

@@ -44,6 +44,11 @@ from pijax.task import (
     noiseless_cost,
 )
 
+# K, new roll-outs per update of every learner but PI2's lab schedule: the
+# thesis's comparison (6.4.1: "15 trials to compute a parameter update", as the
+# DMP had 10 basis functions and eNAC needs at least 11). The one statement.
+THESIS_ROLLOUTS = 15
+
 
 class HeldNoise(NamedTuple):
     """Exploration held per basis function (the fast path's representation).

@@ -38,7 +38,7 @@ from collections.abc import Callable
 from typing import Any
 
 from pijax import cmaes, enac, fd, gpomdp, pi2, pi2_cma, pibb, power, reinforce
-from pijax.learner import Learner
+from pijax.learner import THESIS_ROLLOUTS, Learner
 from pijax.policy_gradient import PGConfig, pg_params
 from pijax.task import EpisodicTask, check_task
 
@@ -99,7 +99,7 @@ LEARNERS: dict[str, LearnerEntry] = {
         pi2.make_pi2,
         pi2.pi2_params,
         "PI2, thesis Table 6.1 read literally (constant noise, no reuse)",
-        defaults={"n_rollouts": 15, "n_reuse": 0, "anneal": "none"},
+        defaults={"n_rollouts": THESIS_ROLLOUTS, "n_reuse": 0, "anneal": "none"},
     ),
     "pi2_cma": LearnerEntry(
         pi2_cma.PI2CMAConfig,

@@ -118,8 +118,16 @@ class PI2Config:
             )
 
 
+# h of eq. 6.27, the sensitivity of the exponentiated costs: "h = 10 in all
+# our evaluations" (thesis 6.4); the default of PI2 and of the covariance
+# learners (pijax.pi2_cma.covar_params)
+THESIS_H = 10.0
+
+
 class PI2Params(NamedTuple):
     """Sweepable PI2 numbers (arrays; ``vmap`` over them for sweeps).
+
+    Built by :func:`pi2_params`, the one source of their defaults.
 
     Attributes:
         noise: exploration std ``sigma``: scalar, ``[D]`` (per block) or ``[D, B]``.
@@ -131,14 +139,14 @@ class PI2Params(NamedTuple):
     """
 
     noise: jax.Array
-    h: jax.Array = jnp.asarray(10.0)
-    decay: jax.Array = jnp.asarray(1.0)
-    floor: jax.Array = jnp.asarray(0.1)
-    updates: jax.Array = jnp.asarray(1000.0)
+    h: jax.Array
+    decay: jax.Array
+    floor: jax.Array
+    updates: jax.Array
 
 
 def pi2_params(
-    noise=0.1, h=10.0, decay=1.0, floor=0.1, updates=1000, task=None
+    noise=0.1, h=THESIS_H, decay=1.0, floor=0.1, updates=1000, task=None
 ) -> PI2Params:
     """Build :class:`PI2Params`, refusing impossible values before any work
     (``noise``'s shape against ``task``'s DOF and basis when given).

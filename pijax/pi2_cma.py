@@ -40,8 +40,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from pijax import _validate
-from pijax.learner import Batch, Learner, Samples, build_learner
-from pijax.pi2 import path_costs, pi2_delta, pi2_weights
+from pijax.learner import THESIS_ROLLOUTS, Batch, Learner, Samples, build_learner
+from pijax.pi2 import THESIS_H, path_costs, pi2_delta, pi2_weights
 from pijax.task import EpisodicTask, constant_basis
 
 COVAR_UPDATES = ("full", "diag", "none")
@@ -59,7 +59,7 @@ class PI2CMAConfig:
             Sigaud 2012) or ``"total"`` (one weight per roll-out).
     """
 
-    n_rollouts: int = 15
+    n_rollouts: int = THESIS_ROLLOUTS
     covar_update: str = "full"
     covar_weights: str = "per_step"
 
@@ -101,7 +101,7 @@ class CovarParams(NamedTuple):
 
 def covar_params(
     noise=0.1,
-    h=10.0,
+    h=THESIS_H,
     covar_lr=1.0,
     lower_relative=0.01,
     lower_absolute=1e-12,

@@ -25,7 +25,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from pijax.learner import Batch, Learner, Samples, build_learner
+from pijax.learner import THESIS_ROLLOUTS, Batch, Learner, Samples, build_learner
 from pijax.pi2 import pi2_weights
 from pijax.pi2_cma import (
     COVAR_UPDATES,
@@ -51,7 +51,7 @@ class PIBBConfig:
         covar_update: ``"diag"`` (dmpbbo's default), ``"full"`` or ``"none"``.
     """
 
-    n_rollouts: int = 15
+    n_rollouts: int = THESIS_ROLLOUTS
     covar_update: str = "diag"
 
     def __post_init__(self):

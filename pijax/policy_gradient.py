@@ -79,7 +79,14 @@ from pijax.exploration import (
     most_active_mask,
     noise_pattern,
 )
-from pijax.learner import Batch, HeldNoise, Learner, Samples, build_learner
+from pijax.learner import (
+    THESIS_ROLLOUTS,
+    Batch,
+    HeldNoise,
+    Learner,
+    Samples,
+    build_learner,
+)
 from pijax.task import (
     EpisodicTask,
     constant_basis,
@@ -122,7 +129,7 @@ class PGConfig:
             forces the reference path; both give the same estimate.
     """
 
-    n_rollouts: int = 15
+    n_rollouts: int = THESIS_ROLLOUTS
     noise_mode: str = "active_basis"
     optimizer: str = "sgd"
     per_block: bool = True

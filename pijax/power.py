@@ -33,7 +33,7 @@ import numpy as np
 
 from pijax import _validate
 from pijax.exploration import NOISE_MODES, annealed_sigma, make_sampler
-from pijax.learner import Batch, Learner, Samples, build_learner
+from pijax.learner import THESIS_ROLLOUTS, Batch, Learner, Samples, build_learner
 from pijax.policy_gradient import noise_onset, perturbation
 from pijax.task import EpisodicTask
 from pijax.weighting import exp_weights
@@ -49,7 +49,7 @@ class PoWERConfig:
         noise_mode: see :mod:`pijax.exploration`.
     """
 
-    n_rollouts: int = 15
+    n_rollouts: int = THESIS_ROLLOUTS
     n_best: int = 10
     noise_mode: str = "active_basis"
 
