@@ -87,7 +87,9 @@ _BUILT: dict[str, tuple] = {}
 
 
 def _job_overrides(args, config_name: str, extra: list[str]):
-    """The override lists of the jobs this command will run (Hydra's expansion)."""
+    """The override lists of the jobs this command will run (Hydra's expansion),
+    and the composed config of a single run without sweep syntax (composed
+    here already, so not composed twice), else ``None``."""
     parser = OverridesParser.create()
     parsed = parser.parse_overrides(args.overrides)
     for o in parsed:  # unknown names: the registries' one-line message
@@ -101,10 +103,12 @@ def _job_overrides(args, config_name: str, extra: list[str]):
     base = compose(config_name, overrides=extra + fixed, return_hydra_config=True)
     multirun = args.multirun or base.hydra.mode == RunMode.MULTIRUN
     if not multirun:
-        return False, [list(args.overrides)]
+        same = fixed == list(args.overrides)  # a sweep's syntax: Hydra refuses it
+        return False, [list(args.overrides)], base if same else None
     params = OmegaConf.select(base, "hydra.sweeper.params") or {}
     lines = [f"{k}={v}" for k, v in params.items()] + list(args.overrides)
-    return True, BasicSweeper.split_arguments(parser.parse_overrides(lines), None)[0]
+    jobs = BasicSweeper.split_arguments(parser.parse_overrides(lines), None)[0]
+    return True, jobs, None
 
 
 def _check_choice(group: str, name) -> None:
@@ -208,11 +212,15 @@ def preflight(argv: list[str]) -> int:
         pijax.check_mujoco_versions()
         primary, extra = _config_source(args)
         with initialize_config_dir(str(primary), version_base=None, job_name="run"):
-            multirun, jobs = _job_overrides(args, config_name, extra)
+            multirun, jobs, composed = _job_overrides(args, config_name, extra)
             for num, overrides in enumerate(jobs):
-                cfg = compose(
-                    config_name, overrides=extra + overrides, return_hydra_config=True
-                )
+                cfg = composed
+                if cfg is None:
+                    cfg = compose(
+                        config_name,
+                        overrides=extra + overrides,
+                        return_hydra_config=True,
+                    )
                 with open_dict(cfg.hydra.job):
                     cfg.hydra.job.num, cfg.hydra.job.id = num, f"job{num}"
                 HydraConfig.instance().set_config(cfg)
