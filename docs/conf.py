@@ -90,6 +90,7 @@ API_MODULES = [
     "pijax.trajopt.linalg",
     "pijax.trajopt.derivatives",
     "pijax.trajopt.mpc",
+    "pijax.trajopt.memory",
     "pijax.pi_control",
     "pijax.mppi",
     "pijax.mjcf",

@@ -57,6 +57,7 @@ from pijax import (
 from pijax._mujoco import MujocoVersionError as MujocoVersionError
 from pijax._mujoco import check_versions as check_mujoco_versions
 from pijax._mujoco import import_mjx, install_quiet_warp_import
+from pijax._version import __version__ as __version__
 from pijax.cmaes import CMAESConfig as CMAESConfig
 from pijax.cmaes import cmaes_params, make_cmaes
 from pijax.dmp import (
@@ -153,8 +154,6 @@ from pijax.trajopt import (  # noqa: E402
 from pijax.trajopt import SolverConfig as SolverConfig
 from pijax.trajopt import SolverParams as SolverParams
 from pijax.trajopt import TrajOptResult as TrajOptResult
-
-__version__ = "0.1.0"
 
 install_quiet_warp_import()  # a later plain `from mujoco import mjx` prints nothing
 

@@ -36,6 +36,8 @@ import subprocess
 from importlib import metadata
 from typing import Any
 
+from pijax._version import __version__
+
 # Distributions whose versions are recorded, in this order (after pijax).
 LIBRARIES = (
     "jax",
@@ -113,8 +115,6 @@ def versions() -> dict[str, Any]:
 
     Read once per process (the installed versions do not change under it).
     """
-    from pijax import __version__
-
     commit, dirty = source_commit()
     out: dict[str, Any] = {
         "pijax": __version__,

@@ -205,12 +205,10 @@ def test_no_import_circles():
     assert not cycles, "\n".join(lines)
 
 
-# Circles that function-level imports close, in modules other work of issue 32
-# owns (the runner's grid <-> run, the solver's fddp <-> solver, pijax's
-# provenance <-> __init__): listed so that a new one fails; a stale entry fails.
+# Circles that function-level imports close and that are still to be removed
+# (the solver's fddp <-> solver): listed so that a new one fails; a stale
+# entry fails.
 PENDING_LOCAL_CIRCLES = {
-    ("pijax", "pijax._xla", "pijax.provenance"),
-    ("pijax.runner.grid", "pijax.runner.run"),
     ("pijax.trajopt.fddp", "pijax.trajopt.solver"),
 }
 
@@ -338,10 +336,7 @@ def _package_bindings(tree: ast.AST, base: str, parent: str):
 
 # Arrows back up in files that other work of issue 32 owns, to be removed there
 # (a stale entry fails: delete it once the file is fixed).
-PENDING_BACK_UP = {
-    # pijax/__init__ imports provenance, provenance takes __init__'s __version__
-    "pijax.provenance imports pijax.__version__",
-}
+PENDING_BACK_UP: set[str] = set()
 
 
 # What any module object has: reading them does not use the ``__init__``'s code.
