@@ -208,7 +208,9 @@ def test_covariance_factor_floors_the_condition_number():
 
 
 def test_ess_temperature_bisection_hits_the_target():
-    S = jax.random.gamma(jax.random.PRNGKey(0), 2.0, (500, 3)) * jnp.array([1, 10, 1e4])
+    # costs on three scales (NumPy's gamma draw: JAX's compiles for seconds)
+    rng = np.random.default_rng(0)
+    S = jnp.asarray(rng.gamma(2.0, size=(500, 3)) * np.array([1, 10, 1e4]))
     from pijax.weighting import effective_sample_size, exp_weights
 
     @jax.jit
@@ -220,19 +222,25 @@ def test_ess_temperature_bisection_hits_the_target():
         np.testing.assert_allclose(np.asarray(ess_of(target)), target, rtol=1e-4)
 
 
-def _risk_u0(gamma, c=0.6):
+@functools.cache
+def _risk_solver(c):
+    """``(check, jitted solve)`` of the risk-sensitive 1-D plan with noise
+    ``c``: built and compiled once, ``gamma`` is a traced params leaf."""
     noise = lambda x, u, t, p: jnp.array([[c]])  # noqa: E731
     prob = lq_problem(**ONE_D, noise=noise, **SHORT)
     cfg = pc.PIControlConfig(
         n_samples=8192, state_dependent_G=False, risk_sensitive=True
     )
     ctl = pc.make_pi_control(cfg, prob, None, jnp.ones(1))
-    params = pc.pi_control_params(0.1, gamma)
-    ctl.check(params)
     zeros = jnp.zeros((T_SHORT, 1))
-    st, _ = jax.jit(lambda k: ctl.solve(k, jnp.ones(1), zeros, params, 6))(
-        jax.random.PRNGKey(1)
-    )
+    return ctl.check, jax.jit(lambda k, p: ctl.solve(k, jnp.ones(1), zeros, p, 6))
+
+
+def _risk_u0(gamma, c=0.6):
+    check, solve = _risk_solver(c)
+    params = pc.pi_control_params(0.1, gamma)
+    check(params)
+    st, _ = solve(jax.random.PRNGKey(1), params)
     M = 1.0 - c**2 / gamma  # eq. 2.118: the drift costs R_drift = M^-1
     U_rs = riccati(**ONE_D, x0=[1.0], R_drift=[[1.0 / M]], **SHORT)[0]
     return float(st.U[0, 0]), float(U_rs[0, 0]) / M  # u = R^-1 A v = v / M
