@@ -105,11 +105,12 @@ except ValueError as e:
 # %% [markdown]
 # Your own cost terms read the same kinematics: `mjcf.kinematics(model, x)`
 # gives an `mjx.Data` with the frames filled in, and `site_pos`, `site_xmat`,
-# `body_pos`, `body_xmat` pick one by name.
+# `body_pos`, `body_xmat` pick one by name. Jit them (as a cost is, inside the
+# solvers): op by op, MJX's kinematics take seconds.
 
 # %%
-d = mjcf.kinematics(model, jnp.zeros(model.nq))
-print("hand at rest:", np.asarray(mjcf.site_pos(model, d, "hand")))
+hand_pos = jax.jit(lambda q: mjcf.site_pos(model, mjcf.kinematics(model, q), "hand"))
+print("hand at rest:", np.asarray(hand_pos(jnp.zeros(model.nq))))
 
 # %% [markdown]
 # ## iLQG
