@@ -87,9 +87,10 @@ UPDATES = 150
 pi2 = make_pi2(PI2Config(), task)  # 10 new + 5 reused roll-outs, linear annealing
 params = pi2_params(noise=0.3, updates=UPDATES, task=task)
 state = pi2.init(jax.random.PRNGKey(0), task.theta_min_jerk, params)
-state, samples = pi2.ask(state, params)  # the parameters of the roll-outs
-batch = pijax.make_batch(task, samples)  # the batched roll-outs and their costs
-state, extra = pi2.tell(state, params, batch)  # the new theta (eqs 6.22-6.26)
+# each call jitted, as every learner's calls may be (op by op: seconds)
+state, samples = jax.jit(pi2.ask)(state, params)  # the parameters of the roll-outs
+batch = jax.jit(lambda s: pijax.make_batch(task, s))(samples)  # roll-outs, costs
+state, extra = jax.jit(pi2.tell)(state, params, batch)  # new theta (eqs 6.22-6.26)
 print("roll-out costs", np.round(np.asarray(batch.cost[:5]), 1), "...")
 print("|dtheta| after one update", float(jnp.linalg.norm(extra.dtheta)))
 
@@ -109,10 +110,11 @@ print("final cost  ", curve[:, -1].round(1))
 #
 # Every term of this cost is quadratic in `theta` (the DMP is linear in its
 # weights), so the noiseless cost has an exact minimiser: one Newton step from
-# any point.
+# any point (`J` jitted: its Hessian and gradient then run compiled, not op by
+# op).
 
 # %%
-J = lambda th: pijax.noiseless_cost(task, th)
+J = jax.jit(lambda th: pijax.noiseless_cost(task, th))
 th0 = task.theta_min_jerk
 H = jax.hessian(J)(th0).reshape(th0.size, th0.size)
 grad = jax.grad(J)(th0).reshape(-1)
