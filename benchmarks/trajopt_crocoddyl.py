@@ -65,13 +65,14 @@ from pijax.trajopt import (  # noqa: E402
     VARIANTS,
     SolverConfig,
     backward_pass,
+    forward_pass,
     linearize,
     make_batch_solver,
     make_solver,
     solver_params,
+    solver_steps,
     trajectory_cost,
 )
-from pijax.trajopt.solver import _forward, _machinery  # noqa: E402
 
 T = 100
 RTOL = 1e-6
@@ -185,11 +186,11 @@ def _profile(task, variant, x0s, sp):
     config = SolverConfig(variant, max_iterations=MAX_IT)
     e = VARIANTS[variant]
     inf = jnp.full(2, jnp.inf)
-    init, body, _ = _machinery(p, config, params, sp, x0s.dtype)
+    init, iterate, _ = solver_steps(p, config, params, sp, x0s.dtype)
     U = jnp.zeros((T, 2))
 
     def start(x0):  # the state after one iteration (a typical nominal), and
-        s = body(init(x0, U))  # its expansion
+        s = iterate(init(x0, U))  # its expansion
         return s, linearize(p, s.X, s.U, params, e)
 
     states, lins = jax.jit(jax.vmap(start))(x0s)
@@ -198,7 +199,7 @@ def _profile(task, variant, x0s, sp):
     )(states, lins)
 
     def trial(k, s, K):
-        Xn, Un = _forward(p, s.X, s.U, k, K, 1.0, params, -inf, inf, False)
+        Xn, Un = forward_pass(p, s.X, s.U, k, K, 1.0, params, -inf, inf, False)
         return trajectory_cost(p, Xn, Un, params)
 
     parts = {

@@ -24,6 +24,7 @@ from pijax.trajopt import (
     SolverConfig,
     backward_pass,
     box_qp,
+    forward_pass,
     linearize,
     make_batch_solver,
     make_mpc,
@@ -32,6 +33,7 @@ from pijax.trajopt import (
     rollout,
     solve,
     solver_params,
+    solver_steps,
     trajectory_cost,
 )
 
@@ -338,11 +340,9 @@ def test_batch_line_search_takes_one_trial_a_trip_and_follows_each_problem(varia
     same iterations, cost history (one entry per iteration, not per trip),
     mu, controls and status. A trip leaves a finished problem's state as it
     is (bitwise), whatever the state."""
-    from pijax.trajopt.solver import _machinery
-
     p, params, X0, U0, sp, _, singles, out = _four_unicycle_starts(variant)
     config = SolverConfig(variant)
-    init, body, _ = _machinery(p, config, params, sp, X0.dtype, lean_gains=True)
+    init, body, _ = solver_steps(p, config, params, sp, X0.dtype, lean_gains=True)
     state = jax.jit(jax.vmap(lambda x0: init(x0, U0)))(X0)
     trip = jax.jit(jax.vmap(body))
     went_on = np.zeros(4, bool)
@@ -652,7 +652,7 @@ def test_vmapped_line_search_trial_runs_batch_last_and_equals_each_problem():
     once with the batch axis last; with clipped controls, per-problem step
     sizes and a nested vmap over step sizes (the parallel line search) it must
     give each problem's own rollout and cost."""
-    from pijax.trajopt.solver import _forward, _trial
+    from pijax.trajopt.solver import _trial
 
     task = pendulum(horizon=30)
     p, params = task.problem, task.params
@@ -676,7 +676,7 @@ def test_vmapped_line_search_trial_runs_batch_last_and_equals_each_problem():
 
     @jax.jit  # the reference: one problem's rollout and cost, compiled once
     def reference(X, U, k, K, alpha):
-        Xn, Un = _forward(p, X, U, k, K, alpha, params, lower, upper, True)
+        Xn, Un = forward_pass(p, X, U, k, K, alpha, params, lower, upper, True)
         return Xn, Un, trajectory_cost(p, Xn, Un, params)
 
     for i in range(4):

@@ -31,11 +31,14 @@ from pijax.trajopt.solver import (
     VARIANTS,
     SolverConfig,
     SolverParams,
+    SolverSteps,
     TrajOptResult,
+    forward_pass,
     make_batch_solver,
     make_solver,
     solve,
     solver_params,
+    solver_steps,
 )
 
 __all__ = [
@@ -59,10 +62,12 @@ __all__ = [
     "Problem",
     "SolverConfig",
     "SolverParams",
+    "SolverSteps",
     "TrajOptResult",
     "backward_pass",
     "box_qp",
     "eigen_fix",
+    "forward_pass",
     "linearize",
     "make_batch_solver",
     "make_mpc",
@@ -72,6 +77,7 @@ __all__ = [
     "rollout",
     "solve",
     "solver_params",
+    "solver_steps",
     "step",
     "trajectory_cost",
 ]

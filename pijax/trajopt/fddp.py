@@ -121,7 +121,7 @@ def shooting_rollout(problem: Problem, X, U, k, K, gaps, alpha, params, lower,
 def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
     """``init(x0, U0, X0=None) -> FDDPState``, ``body(state) -> FDDPState`` and
     ``finish(state) -> TrajOptResult`` (the pieces of
-    :func:`pijax.trajopt.solver._machinery`). With ``lean_gains`` (the batch
+    :func:`pijax.trajopt.solver.solver_steps`). With ``lean_gains`` (the batch
     solver) the gains and value Hessians are not carried but come from one
     backward pass at the final iterate in ``finish`` (for a certified
     solution the last iteration's numbers; the box-QP's warm start ``k`` is
@@ -302,29 +302,28 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
         ).astype(jnp.int32)
         done = (~can_step & ~retry) | stuck
         new_bwd = live & bwd.ok
-
-        def kept(new, old):
-            return jnp.where(live, new, old)
-
         return FDDPState(
             X=X,
             U=U,
             gaps=gaps,
-            feasible=kept(feasible, s.feasible),
             lin=lin_next,
             k=jnp.where(new_bwd, bwd.k, s.k) if carry_k else None,
             K=jnp.where(new_bwd, bwd.K, s.K) if carry_K else None,
             Vxx=jnp.where(new_bwd, bwd.Vxx, s.Vxx) if carry_K else None,
-            mu=kept(mu, s.mu),
-            delta=kept(delta, s.delta),
-            cost=kept(cost, s.cost),
             history=history,
             it=it,
             done=s.done | done,
-            status=kept(status, s.status),
-            expected=kept(expected_full, s.expected),
-            grad=kept(grad, s.grad),
-            rechecked=kept((s.rechecked | recheck) & ~accept, s.rechecked),
+            **S._kept(
+                s,
+                feasible=feasible,
+                mu=mu,
+                delta=delta,
+                cost=cost,
+                status=status,
+                expected=expected_full,
+                grad=grad,
+                rechecked=(s.rechecked | recheck) & ~accept,
+            ),
         )
 
     def finish(s: FDDPState):

@@ -64,11 +64,20 @@ strong Wolfe curvature condition, applied to that fixed-point field) in
 favour of a smaller decreasing step, and takes the largest decreasing step
 where every one overshoots (as without the test); an expansion and a backward
 pass per decreasing trial that ``ilqr`` / ``ddp`` do not run.
+
+For code that drives the loop itself (benchmarks, tests of one trip):
+:func:`solver_steps` gives the loop's pure pieces ``init`` / ``iterate`` /
+``finish`` (:class:`SolverSteps`), and :func:`forward_pass` one closed-loop
+roll-out. Inside, one iteration is the module-level stages
+:func:`_backward_step` (regularised backward pass and certificate),
+:func:`_line_search` (forward roll-outs) and :func:`_update` (the step, the
+``mu`` schedule, the stopping rule), on the static :class:`_Plan` of a problem.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -76,7 +85,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from pijax.trajopt.backward import backward_pass, psd_part, runs_batch_last
+from pijax.trajopt.backward import (
+    BackwardResult,
+    backward_pass,
+    psd_part,
+    runs_batch_last,
+)
 from pijax.trajopt.derivatives import (
     Expansion,
     Linearization,
@@ -108,7 +122,7 @@ VARIANTS: dict[str, Expansion] = {
 }
 # Variants that take an initial state trajectory (multiple shooting).
 SHOOTING_VARIANTS = ("fddp",)
-# Overshoot test of the noisy variants' line search (:func:`_machinery`): the
+# Overshoot test of the noisy variants' line search (:func:`_overshoots`): the
 # c_2 of a strong Wolfe curvature condition (0.9, the usual one for Newton-type
 # steps).
 _CURVATURE = 0.9
@@ -390,7 +404,7 @@ class TrajOptResult(NamedTuple):
 
 class _State(NamedTuple):
     """The loop state. ``lin``, ``k``, ``K`` and ``S`` are ``None`` where the
-    iteration does not need them (:func:`_machinery`'s ``lean`` state)."""
+    iteration does not need them (:class:`_Plan`'s ``lean``, ``carry_*``)."""
 
     X: jax.Array
     U: jax.Array
@@ -411,7 +425,7 @@ class _State(NamedTuple):
     # mu was reset to 0 after a search that found no measurable decrease at a
     # larger mu (cleared by an accepted step): the certificate's recheck
     rechecked: jax.Array
-    # The batch solver's line search, one trial per trip (:func:`_machinery`'s
+    # The batch solver's line search, one trial per trip (:class:`_Plan`'s
     # ``staged``; None elsewhere): the index of the next step size to try
     # (0: a new iteration) and whether a trial of this search was finite.
     trial: jax.Array | None
@@ -441,15 +455,20 @@ def _noise_term(problem: Problem, X, U, P, params):
     return 0.5 * jnp.einsum("tip,tij,tjp->", c, P, c)
 
 
-def _forward(
+def forward_pass(
     problem: Problem, X, U, k, K, alpha, params, lower, upper, clip, unroll=None,
     lanes=False,
 ):  # fmt: skip
-    """Closed-loop rollout ``u = U + alpha k + K (x - X)`` (thesis Table 8.1).
+    """The forward pass: the closed-loop roll-out ``u_t = U_t + alpha k_t +
+    K_t (x_t - X_t)`` from ``X_0`` (thesis Table 8.1), one line-search trial's
+    trajectory ``(X_new: [T+1, n], U_new: [T, m])``.
 
-    With ``lanes`` every array carries a trailing batch axis
-    (``X: [T+1, n, B]``, ``params`` leaves ``[..., B]``) and the step runs
-    vmapped over it.
+    Args:
+        X, U: nominal ``[T+1, n]``, ``[T, m]``; k, K: gains ``[T, m]``,
+            ``[T, m, n]``; alpha: step size; lower, upper: bounds ``[m]``;
+            clip: clip each ``u_t`` to them; unroll: time steps per scan trip.
+        lanes: every array carries a trailing batch axis (``X: [T+1, n, B]``,
+            ``params`` leaves ``[..., B]``) and the step runs vmapped over it.
     """
 
     def stepper(x, u, t):
@@ -475,7 +494,7 @@ def _forward(
 def _trial(
     problem: Problem, X, U, k, K, alpha, params, lower, upper, clip, unroll=None
 ):
-    """One line-search trial: :func:`_forward` and the deterministic cost of
+    """One line-search trial: :func:`forward_pass` and the deterministic cost of
     its trajectory, ``(X, U, J)``. Under ``vmap`` it runs once with the batch
     axis last (:func:`~pijax.trajopt.linalg.batch_last`; measured on the
     batched unicycle: 0.40 against 0.69 ms a trial for 100 problems).
@@ -486,7 +505,7 @@ def _trial(
 
     def run(lanes):
         def trial(X, U, k, K, alpha, params, lower, upper):
-            Xn, Un = _forward(
+            Xn, Un = forward_pass(
                 problem, X, U, k, K, alpha, params, lower, upper, clip, unroll, lanes
             )
             J = jax.vmap(cost, in_axes=-1) if lanes else cost
@@ -548,6 +567,12 @@ def _stop_rule(failed, unresolvable, mu_pass, mu, delta, rechecked, sp):
     return recheck, capped, stuck, mu, delta
 
 
+def _kept(s, **new) -> dict:
+    """The scalars ``new`` of the next state where ``s`` is not finished,
+    ``s``'s own where it is (a finished state comes out unchanged)."""
+    return {name: jnp.where(s.done, getattr(s, name), v) for name, v in new.items()}
+
+
 def _result(s, k, K, Vxx) -> TrajOptResult:
     """A solver state's :class:`TrajOptResult` (the state of any variant with
     the fields ``X, U, cost, history, it, mu, status, expected, grad``), with
@@ -568,63 +593,92 @@ def _result(s, k, K, Vxx) -> TrajOptResult:
     )
 
 
-def _machinery(
-    problem: Problem, config: SolverConfig, params, sp, dtype, lean_gains=False
-):
-    """The solver's three pieces for one problem: ``init(x0, U0) -> _State``,
-    one iteration ``body(state) -> _State`` and ``finish(state) ->
-    TrajOptResult``.
+# ----------------------------------------------------------------------------
+# The solver's stages: module-level and pure. A solve of one problem fixes its
+# Python-level choices once (:func:`_plan`), then runs
+#
+#     state = _init_state(plan, x0, U0, params, sp)
+#     while not state.done:  state = _iterate(plan, state, params, sp)
+#     result = _finish(plan, state, params, sp)
+#
+# where one iteration is :func:`_backward_step` (the regularised backward pass
+# and the certificate), :func:`_line_search` (the forward roll-outs) and
+# :func:`_update` (accept or reject, the mu schedule, the status). The public
+# seam for code that drives the loop itself (benchmarks, tests) is
+# :func:`solver_steps`.
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Plan:
+    """What a solve of one problem fixes before its loop is traced (Python
+    values and constants, no tracer): the resolved config and what the
+    iteration carries and computes.
 
     The loop carries only what the next iteration reads. With ``autodiff``
     derivatives the expansion is recomputed from ``(X, U)`` at the start of
-    each iteration rather than carried (a rejected step repeats a cheap
-    linearisation; for pure-JAX dynamics the batched backward pass computes
-    it step by step, :class:`~pijax.trajopt.derivatives.Stepwise`), except by
-    the noisy variants, whose line search expands the accepted trial anyway.
-    With ``lean_gains`` (the batch solver) the gains and value Hessians of
-    the result also come from one backward pass at the final trajectory in
-    ``finish`` (for a certified solution the numbers the last
-    iteration computed: the same inputs) instead of being carried; the
-    box-QP's warm start ``k`` and the noise term's ``S`` are carried only where
-    they are used. Under ``vmap`` every carried array is copied and selected
-    per iteration (measured on the batched unicycle: 20 % of the solve for the
-    expansion, 15 % for ``k``, ``K`` and ``S``); for one problem carrying them
-    costs less than the extra backward pass.
+    each iteration rather than carried (``lean``: a rejected step repeats a
+    cheap linearisation; for pure-JAX dynamics the batched backward pass
+    computes it step by step, ``in_pass``,
+    :class:`~pijax.trajopt.derivatives.Stepwise`), except by the noisy
+    variants, whose line search expands the accepted trial anyway. With
+    ``lean_gains`` (the batch solver) the gains and value Hessians of the
+    result also come from one backward pass at the final trajectory in
+    :func:`_finish` (for a certified solution the numbers the last iteration
+    computed: the same inputs) instead of being carried (``carry_K``); the
+    box-QP's warm start ``k`` (``carry_k``) and the noise term's ``S``
+    (``carry_S``) are carried only where they are used. Under ``vmap`` every
+    carried array is copied and selected per iteration (measured on the
+    batched unicycle: 20 % of the solve for the expansion, 15 % for ``k``,
+    ``K`` and ``S``); for one problem carrying them costs less than the extra
+    backward pass.
     """
-    config = config.for_problem(problem)
-    if config.variant in SHOOTING_VARIANTS:
-        from pijax.trajopt import fddp
 
-        return fddp.machinery(problem, config, params, sp, dtype, lean_gains)
-    expansion = config.expansion
-    eps = jnp.finfo(dtype).eps
-    lower, upper = problem.bounds(dtype)
-    use_boxqp = config.box == "boxqp" and problem.bounded
-    clamp_step = config.box == "clamp_step" and problem.bounded
-    clip = problem.bounded and config.box != "none"
-    cheap = config.derivatives == "autodiff"  # host / MJX expansions are dear
-    noisy = expansion.noise_order > 0 and problem.noise is not None
-    # The expansion is recomputed, not carried, where it is cheap; the noisy
-    # variants carry it anyway: their line search expands the accepted trial
-    # (overshoot test), and that expansion is the next iteration's.
-    lean = cheap and not noisy
-    carry_K = not (cheap and lean_gains)  # else recomputed in ``finish``
-    carry_k = use_boxqp or carry_K  # the box-QP's warm start
-    carry_S = noisy or carry_K  # the noise term's value Hessians
-
-    def lin_of(X, U):
-        return linearize(
-            problem, X, U, params, expansion, config.derivatives, config.mjx_batch_size
-        )
-
+    problem: Problem
+    config: SolverConfig  # resolved for the problem (SolverConfig.for_problem)
+    expansion: Expansion  # the variant's
     # Safeguard of the second-order variants: where the full expansion has no
     # positive-definite H at this mu (far from the optimum the dynamics'
     # curvature times a large V_x makes the local model unbounded below), the
     # iteration takes the Gauss-Newton model (the second-order terms dropped:
     # iLQR's, or iLQG's for sddp) before mu is raised.
-    second_order = expansion.dynamics_order > 1 or expansion.noise_order > 1
-    gauss_newton = Expansion(1, min(expansion.noise_order, 1))
+    gauss_newton: Expansion
+    second_order: bool
+    eps: jax.Array  # machine epsilon of the solve's precision
+    lower: jax.Array  # control bounds [m] (infinite without)
+    upper: jax.Array
+    use_boxqp: bool
+    clamp_step: bool
+    clip: bool  # the roll-out clips the controls to the box
+    noisy: bool  # the objective has the noise term (ilqg / sddp with noise)
+    lean: bool  # the expansion recomputed, not carried
+    in_pass: bool  # ... and left to the backward pass (Stepwise)
+    carry_K: bool
+    carry_k: bool
+    carry_S: bool
+    # The batch solver's sequential line search takes one trial per trip of
+    # the solver's loop (:func:`_line_search`), where the expansion is in the
+    # pass: a rejected trial then costs a backward pass more (on the batched
+    # unicycle about 2.5 trials' time, for 2 % of the iterations); through an
+    # MJX step the expansion it repeats is dearer, and that case is not
+    # measured.
+    staged: bool
+    terms: dict  # step_terms of the full (False) and Gauss-Newton (True) model
 
+
+def _plan(problem: Problem, config: SolverConfig, dtype, lean_gains=False) -> _Plan:
+    """The :class:`_Plan` of a single-shooting variant for ``problem``."""
+    config = config.for_problem(problem)
+    expansion = config.expansion
+    lower, upper = problem.bounds(dtype)
+    cheap = config.derivatives == "autodiff"  # host / MJX expansions are dear
+    noisy = expansion.noise_order > 0 and problem.noise is not None
+    # The noisy variants carry the expansion anyway: their line search expands
+    # the accepted trial (overshoot test), and that expansion is the next
+    # iteration's.
+    lean = cheap and not noisy
+    carry_K = not (cheap and lean_gains)  # else recomputed in _finish
+    use_boxqp = config.box == "boxqp" and problem.bounded
+    gauss_newton = Expansion(1, min(expansion.noise_order, 1))
     # The lean expansion of pure-JAX dynamics is left to the backward pass
     # (derivatives.Stepwise), whose batched pass computes each step's terms
     # where it reaches them (backward_pass's step_terms). Not through an MJX
@@ -633,414 +687,606 @@ def _machinery(
     # expansion inside the loop: DDP first call 13.9 -> 102 s, iLQR 0.17 ->
     # 0.55 s a solve; a batch through MJX that way is not measured).
     in_pass = lean and problem.native is None
-    # The batch solver's sequential line search takes one trial per trip of
-    # the solver's loop (see ``body``), where the expansion is in the pass: a
-    # rejected trial then costs a backward pass more (on the batched unicycle
-    # about 2.5 trials' time, for 2 % of the iterations); through an MJX step
-    # the expansion it repeats is dearer, and that case is not measured.
-    staged = in_pass and lean_gains and config.line_search == "sequential"
-    terms = {gn: step_terms(problem, gauss_newton if gn else expansion)
-             for gn in (False, True)}  # fmt: skip
+    return _Plan(
+        problem=problem,
+        config=config,
+        expansion=expansion,
+        gauss_newton=gauss_newton,
+        second_order=expansion.dynamics_order > 1 or expansion.noise_order > 1,
+        eps=jnp.finfo(dtype).eps,
+        lower=lower,
+        upper=upper,
+        use_boxqp=use_boxqp,
+        clamp_step=config.box == "clamp_step" and problem.bounded,
+        clip=problem.bounded and config.box != "none",
+        noisy=noisy,
+        lean=lean,
+        in_pass=in_pass,
+        carry_K=carry_K,
+        carry_k=use_boxqp or carry_K,  # the box-QP's warm start
+        carry_S=noisy or carry_K,  # the noise term's value Hessians
+        staged=in_pass and lean_gains and config.line_search == "sequential",
+        terms={
+            gn: step_terms(problem, gauss_newton if gn else expansion)
+            for gn in (False, True)
+        },  # fmt: skip
+    )
 
-    def backward(lin, U, mu, k_warm, q: SolverParams, gn=False, lanes=False):
-        return backward_pass(
-            lin,
-            U,
-            mu,
-            q.eig_lambda,
-            lower,
-            upper,
-            k_warm,
-            gauss_newton if gn else expansion,
-            eig_fix=config.eig_fix,
-            use_boxqp=use_boxqp,
-            boxqp_iterations=config.boxqp_iterations,
-            unroll=config.unroll,
-            lanes=lanes,
-            step_terms=terms[gn] if isinstance(lin, Stepwise) else None,
-        )
 
-    def retries(full, gn, mu, delta, q: SolverParams, batched=False, lanes=False):
-        """Backward passes ``full(mu)`` (then ``gn(mu)``, the Gauss-Newton
-        model, for second-order variants), raising ``mu`` until every
-        ``Q_uu + mu I`` is PD: for one problem (``mu: []``) or a batch
-        (``mu: [B]``, passes of the whole batch). The sequence of attempts is
-        the same for every problem (full at mu, Gauss-Newton at mu, full at
-        the raised mu, ...), so all problems still searching are at the same
-        attempt: ``phase`` is one number, and each attempt is one pass of one
-        model (the Gauss-Newton one without the second-order terms). With
-        ``lanes`` the batch's passes take and give arrays with the batch axis
-        last (``backward_pass(..., lanes=True)``)."""
+def _linearize(plan: _Plan, X, U, params) -> Linearization:
+    """The variant's expansion at ``(X, U)`` by the config's provider."""
+    config = plan.config
+    return linearize(
+        plan.problem, X, U, params, plan.expansion, config.derivatives,
+        config.mjx_batch_size,
+    )  # fmt: skip
 
-        def todo(mu, phase, bwd):  # the Gauss-Newton model is tried at every mu
-            gn_left = (phase == 0) if second_order else jnp.zeros((), bool)
-            return ~bwd.ok & ((mu <= q.mu_max) | gn_left)
 
-        def again(c):
-            return jnp.any(todo(c[0], c[2], c[3]))
+def _backward(plan: _Plan, lin, U, mu, k_warm, q: SolverParams, gn=False, lanes=False):
+    """One backward pass (eq. 2.89) at regulariser ``mu``, of the full model or
+    (``gn``) the Gauss-Newton one."""
+    config = plan.config
+    return backward_pass(
+        lin,
+        U,
+        mu,
+        q.eig_lambda,
+        plan.lower,
+        plan.upper,
+        k_warm,
+        plan.gauss_newton if gn else plan.expansion,
+        eig_fix=config.eig_fix,
+        use_boxqp=plan.use_boxqp,
+        boxqp_iterations=config.boxqp_iterations,
+        unroll=config.unroll,
+        lanes=lanes,
+        step_terms=plan.terms[gn] if isinstance(lin, Stepwise) else None,
+    )
 
-        def retry(c):
-            mu, delta, phase, bwd = c
-            redo = todo(mu, phase, bwd)
-            to_gn = (phase == 0) if second_order else jnp.zeros((), bool)
-            mu_u, delta_u = _mu_up(mu, delta, q)
-            up = redo & ~to_gn
-            mu = jnp.where(up, mu_u, mu)
-            delta = jnp.where(up, delta_u, delta)
-            new = jax.lax.cond(to_gn, gn, full, mu) if second_order else full(mu)
 
-            def keep(a, b):  # (lanes: the batch axis last, as redo's)
-                if lanes:
-                    return jnp.where(redo, a, b)
-                return jnp.where(
-                    redo.reshape(redo.shape + (1,) * (a.ndim - redo.ndim)), a, b
-                )
+def _retries(
+    plan: _Plan, full, gn, mu, delta, q: SolverParams, batched=False, lanes=False
+):
+    """Backward passes ``full(mu)`` (then ``gn(mu)``, the Gauss-Newton model,
+    for second-order variants), raising ``mu`` until every ``Q_uu + mu I`` is
+    PD: for one problem (``mu: []``) or a batch (``mu: [B]``, passes of the
+    whole batch). The sequence of attempts is the same for every problem (full
+    at mu, Gauss-Newton at mu, full at the raised mu, ...), so all problems
+    still searching are at the same attempt: ``phase`` is one number, and each
+    attempt is one pass of one model (the Gauss-Newton one without the
+    second-order terms). With ``lanes`` the batch's passes take and give
+    arrays with the batch axis last (``backward_pass(..., lanes=True)``).
+    Returns ``(mu, delta, BackwardResult)``."""
+    second_order = plan.second_order
 
-            bwd = jax.tree.map(keep, new, bwd) if batched else new
-            return mu, delta, (1 - phase) if second_order else phase, bwd
+    def todo(mu, phase, bwd):  # the Gauss-Newton model is tried at every mu
+        gn_left = (phase == 0) if second_order else jnp.zeros((), bool)
+        return ~bwd.ok & ((mu <= q.mu_max) | gn_left)
 
-        c0 = (mu, delta, jnp.zeros((), jnp.int32), full(mu))
-        mu, delta, _, bwd = jax.lax.while_loop(again, retry, c0)
-        return mu, delta, bwd
+    def again(c):
+        return jnp.any(todo(c[0], c[2], c[3]))
 
-    def one(lin, U, mu, delta, k_warm, q):
-        if isinstance(lin, Stepwise):  # expanded once for all attempts
-            lin = expand_steps(lin, U, terms[False])
+    def retry(c):
+        mu, delta, phase, bwd = c
+        redo = todo(mu, phase, bwd)
+        to_gn = (phase == 0) if second_order else jnp.zeros((), bool)
+        mu_u, delta_u = _mu_up(mu, delta, q)
+        up = redo & ~to_gn
+        mu = jnp.where(up, mu_u, mu)
+        delta = jnp.where(up, delta_u, delta)
+        new = jax.lax.cond(to_gn, gn, full, mu) if second_order else full(mu)
 
-        def model(gn):
-            return lambda mu: backward(lin, U, mu, k_warm, q, gn)
-
-        return retries(model(False), model(True), mu, delta, q)
-
-    def batch(lin, U, mu, delta, k_warm, q):  # leading batch axis (q too)
-        m = U.shape[-1]
-        if runs_batch_last(lin, expansion, m, config.eig_fix, use_boxqp):
-            # Every attempt runs on the expansion moved batch-last once, not
-            # per attempt by the pass's own batch rule inside this loop and
-            # its conditional. Measured on 100 unicycle problems, one thread:
-            # a DDP pass 0.84 ms on batch-last arrays against 1.63 ms with
-            # the layout copies of its second-order terms (fxx, fxu, fuu), and
-            # the batched ddp solve 128 -> 91 ms (same iterates, bitwise).
-            last = jax.tree.map(lambda a: jnp.moveaxis(a, 0, -1), (lin, U, k_warm))
-
-            def lanes(gn):
-                return lambda mu: backward(*last[:2], mu, last[2], q, gn, lanes=True)
-
-            mu, delta, bwd = retries(
-                lanes(False), lanes(True), mu, delta, q, batched=True, lanes=True
+        def keep(a, b):  # (lanes: the batch axis last, as redo's)
+            if lanes:
+                return jnp.where(redo, a, b)
+            return jnp.where(
+                redo.reshape(redo.shape + (1,) * (a.ndim - redo.ndim)), a, b
             )
-            return mu, delta, jax.tree.map(lambda a: jnp.moveaxis(a, -1, 0), bwd)
 
-        def model(gn):
-            per = jax.vmap(lambda *a: backward(*a, gn))
-            return lambda mu: per(lin, U, mu, k_warm, q)
+        bwd = jax.tree.map(keep, new, bwd) if batched else new
+        return mu, delta, (1 - phase) if second_order else phase, bwd
 
-        return retries(model(False), model(True), mu, delta, q, batched=True)
+    c0 = (mu, delta, jnp.zeros((), jnp.int32), full(mu))
+    mu, delta, _, bwd = jax.lax.while_loop(again, retry, c0)
+    return mu, delta, bwd
 
-    # Under vmap the loop runs once for the batch (batch_rule), not per problem
-    # with both models' selects. (A custom_vmap function closes over no
-    # tracer: the solver's numbers are an argument.) The first-order variants
-    # use it only in ``finish``: their iterations take one attempt per trip.
-    regularised = batch_rule(one, batch) if second_order else one
 
-    def expansion_at(s: _State):  # recomputed (lean) or carried
-        if in_pass:
-            return stepwise(problem, s.X, params)
-        return lin_of(s.X, s.U) if lean else s.lin
+def _regularised_one(plan: _Plan, lin, U, mu, delta, k_warm, q):
+    """:func:`_retries` for one problem."""
+    if isinstance(lin, Stepwise):  # expanded once for all attempts
+        lin = expand_steps(lin, U, plan.terms[False])
 
-    def regularised_pass(s: _State):
-        """The regularised backward pass at ``(s.X, s.U)``: ``(mu, delta,
-        BackwardResult)``."""
-        return regularised(expansion_at(s), s.U, s.mu, s.delta, warm(s), sp)
+    def model(gn):
+        return lambda mu: _backward(plan, lin, U, mu, k_warm, q, gn)
 
-    def warm(s: _State):  # the box-QP's warm start (unused without the box-QP)
-        return s.k if carry_k else jnp.zeros_like(s.U)
+    return _retries(plan, model(False), model(True), mu, delta, q)
 
-    def init(x0, U0, X0=None) -> _State:
-        del X0  # single shooting (checked by _check_states)
-        U0 = jnp.clip(U0, lower, upper) if clip else U0
-        X0 = rollout(problem, x0, U0, params)
-        J0 = trajectory_cost(problem, X0, U0, params)
-        T, n, m = U0.shape[0], x0.shape[0], U0.shape[1]
-        history = jnp.full((config.max_iterations + 1,), jnp.nan, dtype).at[0].set(J0)
-        bad0 = ~jnp.isfinite(J0)
-        return _State(
-            X=X0,
-            U=U0,
-            lin=None if lean else lin_of(X0, U0),
-            k=jnp.zeros_like(U0) if carry_k else None,
-            K=jnp.zeros((T, m, n), dtype) if carry_K else None,
-            mu=sp.mu_init,
-            delta=jnp.ones((), dtype),
-            cost=J0,
-            history=history,
-            it=jnp.zeros((), jnp.int32),
-            done=bad0,
-            status=jnp.where(bad0, DIVERGED, MAX_ITERATIONS).astype(jnp.int32),
-            S=jnp.zeros((T + 1, n, n), dtype) if carry_S else None,
-            noise=jnp.zeros((), dtype),  # the noise term of ``cost`` (S = 0)
-            expected=jnp.full((), jnp.inf, dtype),
-            grad=jnp.full((), jnp.inf, dtype),
-            rechecked=jnp.zeros((), bool),
-            trial=jnp.zeros((), jnp.int32) if staged else None,
-            finite=jnp.zeros((), bool) if staged else None,
+
+def _regularised_batch(plan: _Plan, lin, U, mu, delta, k_warm, q):
+    """:func:`_retries` for a batch (a leading batch axis, ``q`` too)."""
+    m = U.shape[-1]
+    config = plan.config
+    if runs_batch_last(lin, plan.expansion, m, config.eig_fix, plan.use_boxqp):
+        # Every attempt runs on the expansion moved batch-last once, not per
+        # attempt by the pass's own batch rule inside this loop and its
+        # conditional. Measured on 100 unicycle problems, one thread: a DDP
+        # pass 0.84 ms on batch-last arrays against 1.63 ms with the layout
+        # copies of its second-order terms (fxx, fxu, fuu), and the batched
+        # ddp solve 128 -> 91 ms (same iterates, bitwise).
+        last = jax.tree.map(lambda a: jnp.moveaxis(a, 0, -1), (lin, U, k_warm))
+
+        def lanes(gn):
+            return lambda mu: _backward(plan, *last[:2], mu, last[2], q, gn, lanes=True)
+
+        mu, delta, bwd = _retries(
+            plan, lanes(False), lanes(True), mu, delta, q, batched=True, lanes=True
         )
+        return mu, delta, jax.tree.map(lambda a: jnp.moveaxis(a, -1, 0), bwd)
 
-    def body(s: _State) -> _State:
-        # A finished state (``s.done``) comes out unchanged, so that a batch
-        # can run every problem's iteration and keep the finished ones by the
-        # selects the iteration has anyway (``live`` gates every update)
-        # rather than by selecting the whole state afterwards (measured on the
-        # 100 unicycle problems of benchmarks/trajopt_crocoddyl.py, in one
-        # process: ilqr 126 -> 122 and 151 -> 145 ms, ddp 86 -> 83 ms).
-        live = ~s.done
-        if second_order:
-            mu, delta, bwd = regularised_pass(s)
-            retry = jnp.zeros((), bool)
-        else:
-            # One attempt per trip of the solver's loop: a failed pass raises
-            # mu for the next trip (same X, U; not an iteration). The same
-            # sequence of passes as a loop inside the iteration, but no loop
-            # or conditional that copies the pass's outputs in the common case
-            # (measured: 15-20 % of a batched unicycle solve).
-            bwd = backward(expansion_at(s), s.U, s.mu, warm(s), sp)
-            mu, delta = s.mu, s.delta
-            retry = live & ~bwd.ok & (s.mu <= sp.mu_max)
-        new_bwd = live & bwd.ok  # the pass's outputs replace the carried ones
-        if carry_S:
-            # Re-base the current expected cost on the new S (eq. 8.7, last line).
-            S = jnp.where(new_bwd, bwd.Vxx, s.S)
-            P = _noise_psd(problem, S, expansion)
-            J_cur = s.cost - s.noise + _noise_term(problem, s.X, s.U, P, params)
-        else:
-            S, P, J_cur = None, None, s.cost
+    def model(gn):
+        per = jax.vmap(lambda *a: _backward(plan, *a, gn))
+        return lambda mu: per(lin, U, mu, k_warm, q)
 
-        # The certificate, before any step (module docstring).
-        Qu = _projected_gradient(bwd.Qu, s.U, lower, upper) if clip else bwd.Qu
-        grad = jnp.max(jnp.abs(Qu))
-        gamma = _max_feasible_step(s.U, bwd.k, lower, upper) if clamp_step else 1.0
-        expected_full = -(gamma * bwd.dV[0] + gamma**2 * bwd.dV[1])
-        certified = (
-            bwd.ok
-            & (mu <= sp.mu_min)
-            & (expected_full <= sp.tol_fun * jnp.abs(J_cur))
-            & (grad <= sp.tol_grad)
-        )
-        can_step = live & bwd.ok & ~certified & (s.it < config.max_iterations)
-        if clamp_step:
-            boxed = can_step & (gamma <= eps)  # no feasible step left
-            can_step = can_step & ~boxed
-        else:
-            boxed = jnp.zeros((), bool)
+    return _retries(plan, model(False), model(True), mu, delta, q, batched=True)
 
-        # the expansion the noisy variants' trials compute (always carried)
-        lin0 = s.lin if noisy else None
 
-        def select(ok, new, old):  # pytrees: new where ok, else old
-            return jax.tree.map(lambda a, b: jnp.where(ok, a, b), new, old)
+def _regularised(plan: _Plan):
+    """``(lin, U, mu, delta, k_warm, q) -> (mu, delta, BackwardResult)``:
+    the regularised backward pass. Under vmap the loop of the second-order
+    variants runs once for the batch (batch_rule), not per problem with both
+    models' selects. (A custom_vmap function closes over no tracer: the
+    solver's numbers are an argument.) The first-order variants use it only
+    in :func:`_finish`: their iterations take one attempt per trip."""
+    one = functools.partial(_regularised_one, plan)
+    if not plan.second_order:
+        return one
+    return batch_rule(one, functools.partial(_regularised_batch, plan))
 
-        alphas = sp.alphas * gamma
 
-        def trial(alpha):
-            Xn, Un, J = _trial(
-                problem,
-                s.X,
-                s.U,
-                bwd.k,
-                bwd.K,
-                alpha,
-                params,
-                lower,
-                upper,
-                clip,
-                config.unroll,
-            )
-            J = J + _noise_term(problem, Xn, Un, P, params)  # (P of bwd.Vxx)
-            return Xn, Un, J
+def _expansion_at(plan: _Plan, s: _State, params):
+    """The expansion at ``(s.X, s.U)``: recomputed (lean) or carried."""
+    if plan.in_pass:
+        return stepwise(plan.problem, s.X, params)
+    return _linearize(plan, s.X, s.U, params) if plan.lean else s.lin
 
-        def decreases(alpha, J):  # a real decrease, a fair share of the model's
-            expected = -(alpha * bwd.dV[0] + alpha**2 * bwd.dV[1])
-            actual = J_cur - J
-            ok = actual >= sp.accept_ratio * expected
-            return jnp.isfinite(J) & (actual > 0) & ok
 
-        def line_search(_):
-            def overshoots(Xn, Un):
-                # The noisy variants' fixed point (module docstring): the field
-                # Q_u(U; S(U)) at the trial, from a backward pass there (its own
-                # S, eqs 8.6-8.7), opposes the step by more than _CURVATURE times
-                # the start's slope along it (the upper side of the strong Wolfe
-                # curvature condition). Waived where the pass at the trial fails
-                # or the step is truncated by the box (clamp_step, gamma < 1).
-                # Returns the trial's expansion too: if the trial is accepted it
-                # is the next iteration's (carried).
-                lin_n = lin_of(Xn, Un)
-                at = backward(lin_n, Un, mu, warm(s), sp)
-                Q_at = _projected_gradient(at.Qu, Un, lower, upper) if clip else at.Qu
-                dU = Un - s.U
-                back = jnp.sum(Q_at * dU) > _CURVATURE * jnp.abs(jnp.sum(Qu * dU))
-                return at.ok & back & (gamma >= 1.0), lin_n
+def _warm(plan: _Plan, s: _State):
+    """The box-QP's warm start (unused without the box-QP)."""
+    return s.k if plan.carry_k else jnp.zeros_like(s.U)
 
-            if config.line_search == "parallel":
-                Xs, Us, Js = jax.vmap(trial)(alphas)
-                goods = jax.vmap(decreases)(alphas, Js)
-                lin_ = lin0
-                if noisy:  # every step size's test (an expansion and a pass each)
-                    over, lins = jax.vmap(overshoots)(Xs, Us)
-                    tested = goods & ~over  # (none: the largest decreasing one)
-                    goods = jnp.where(jnp.any(tested), tested, goods)
-                idx = jnp.argmax(goods)
-                if noisy:
-                    lin_ = select(
-                        goods[idx], jax.tree.map(lambda a: a[idx], lins), lin0
-                    )
-                finite = jnp.any(jnp.isfinite(Js))
-                return goods[idx], Xs[idx], Us[idx], Js[idx], finite, lin_
 
-            # sequential: largest step first, stop at the first accepted one
-            def untried(c):
-                return ~c[1] & (c[0] < alphas.shape[0])
+def _regularised_pass(plan: _Plan, s: _State, params, sp: SolverParams):
+    """The regularised backward pass at ``(s.X, s.U)``: ``(mu, delta,
+    BackwardResult)``."""
+    lin = _expansion_at(plan, s, params)
+    return _regularised(plan)(lin, s.U, s.mu, s.delta, _warm(plan, s), sp)
 
-            def attempt(c):  # the next trial that decreases the objective
-                i, _, X_, U_, J_, fin = c
-                Xn, Un, J = trial(alphas[i])
-                ok = decreases(alphas[i], J)
-                X_, U_, J_ = select(ok, (Xn, Un, J), (X_, U_, J_))
-                return i + 1, ok, X_, U_, J_, fin | jnp.isfinite(J)
 
-            c0 = (0, jnp.zeros((), bool), s.X, s.U, J_cur, jnp.zeros((), bool))
-            if not noisy:
-                _, found, X_, U_, J_, fin = jax.lax.while_loop(untried, attempt, c0)
-                return found, X_, U_, J_, fin, lin0
+def _init_state(plan: _Plan, x0, U0, params, sp: SolverParams, X0=None) -> _State:
+    """The loop's first state: the roll-out of ``U0`` (clipped to the box
+    where the roll-out clips) from ``x0``."""
+    del X0  # single shooting (checked by _check_states)
+    problem, dtype = plan.problem, x0.dtype
+    U0 = jnp.clip(U0, plan.lower, plan.upper) if plan.clip else U0
+    X0 = rollout(problem, x0, U0, params)
+    J0 = trajectory_cost(problem, X0, U0, params)
+    T, n, m = U0.shape[0], x0.shape[0], U0.shape[1]
+    history = jnp.full((plan.config.max_iterations + 1,), jnp.nan, dtype)
+    bad0 = ~jnp.isfinite(J0)
+    return _State(
+        X=X0,
+        U=U0,
+        lin=None if plan.lean else _linearize(plan, X0, U0, params),
+        k=jnp.zeros_like(U0) if plan.carry_k else None,
+        K=jnp.zeros((T, m, n), dtype) if plan.carry_K else None,
+        mu=sp.mu_init,
+        delta=jnp.ones((), dtype),
+        cost=J0,
+        history=history.at[0].set(J0),
+        it=jnp.zeros((), jnp.int32),
+        done=bad0,
+        status=jnp.where(bad0, DIVERGED, MAX_ITERATIONS).astype(jnp.int32),
+        S=jnp.zeros((T + 1, n, n), dtype) if plan.carry_S else None,
+        noise=jnp.zeros((), dtype),  # the noise term of ``cost`` (S = 0)
+        expected=jnp.full((), jnp.inf, dtype),
+        grad=jnp.full((), jnp.inf, dtype),
+        rechecked=jnp.zeros((), bool),
+        trial=jnp.zeros((), jnp.int32) if plan.staged else None,
+        finite=jnp.zeros((), bool) if plan.staged else None,
+    )
 
-            # Noisy variants: the overshoot test (an expansion and a backward
-            # pass) runs only on a trial that decreases the objective; if it
-            # overshoots, the search goes on with the smaller steps, and if
-            # every decreasing trial overshoots, the first (largest) of them is
-            # taken, as without the test: the test only ever prefers a smaller
-            # step (alone, it rejected every step on the finger tap near the
-            # start, a cost of 20 where 0.005 is reached). (Not a lax.cond
-            # around the test: a host-callback expansion inside a conditional
-            # inside the loops hung XLA:CPU on the finger.)
-            def tested(c):
-                i, _, best, fin, first, has = c
-                start = (i, jnp.zeros((), bool), s.X, s.U, J_cur, fin)
-                i, dec, Xc, Uc, Jc, fin = jax.lax.while_loop(untried, attempt, start)
-                over, lin_n = overshoots(Xc, Uc)  # (wasted when none decreased)
-                ok = dec & ~over
-                cand = (Xc, Uc, Jc, lin_n)
-                first = select(dec & ~has, cand, first)
-                return i, ok, select(ok, cand, best), fin, first, has | dec
 
-            none = (s.X, s.U, J_cur, lin0)
-            fin0, no = jnp.zeros((), bool), jnp.zeros((), bool)
-            _, found, best, fin, first, has = jax.lax.while_loop(
-                untried, tested, (0, no, none, fin0, none, no)
-            )
-            X_, U_, J_, lin_ = select(found, best, first)
-            return found | has, X_, U_, J_, fin, lin_
+class _Pass(NamedTuple):
+    """One iteration's regularised backward pass and its certificate
+    (:func:`_backward_step`)."""
 
-        def skip(_):
-            return jnp.zeros((), bool), s.X, s.U, J_cur, jnp.ones((), bool), lin0
+    bwd: BackwardResult
+    mu: jax.Array  # the regulariser the pass succeeded at
+    delta: jax.Array
+    retry: jax.Array  # first-order variants: the pass failed, raise mu next trip
+    new: jax.Array  # the pass's outputs replace the carried ones
+    S: jax.Array | None  # value Hessians of the noise term (None without)
+    P: jax.Array | None  # their PSD parts (_noise_psd)
+    J_cur: jax.Array  # the current objective, re-based on S
+    Qu: jax.Array  # [T, m], projected onto the box where the roll-out clips
+    grad: jax.Array  # max |Qu|
+    gamma: jax.Array  # clamp_step's largest feasible step (1 otherwise)
+    expected: jax.Array  # the model's reduction of a full step
+    certified: jax.Array
 
-        if staged:
-            # One trial per trip: a search whose trial is rejected goes on at
-            # the next trip with the next step size, from the same (X, U) and
-            # mu, whose backward pass (recomputed there: the same inputs, so
-            # the same gains, and for ddp the same regularisation attempts'
-            # outcome) costs a pass per rejected trial. A search loop inside
-            # the iteration runs, under vmap, every problem's search as long
-            # as the batch's longest and copies its carry; rejected trials are
-            # rare (on the 100 unicycle problems of the crocoddyl benchmark,
-            # 98 in 5216 ilqr iterations, mostly in the first five) but one
-            # in the batch is enough. Measured there, in one process: batched
-            # ilqr 122 -> 115, 117 -> 116 and 137 -> 130 ms, ddp 82 -> 67 ms,
-            # the same iterations and costs (bitwise).
-            X_new, U_new, J_new = trial(alphas[s.trial])
-            found = decreases(alphas[s.trial], J_new)
-            any_finite = s.finite | jnp.isfinite(J_new)
-            lin_new = lin0
-            searching = can_step & ~found & (s.trial + 1 < alphas.shape[0])
-        else:
-            found, X_new, U_new, J_new, any_finite, lin_new = jax.lax.cond(
-                can_step, line_search, skip, None
-            )
-            searching = jnp.zeros((), bool)
-        stepped = can_step & ~searching  # this trip ends an iteration
-        accept = can_step & found
-        failed = stepped & ~found
 
-        X = jnp.where(accept, X_new, s.X)
-        U = jnp.where(accept, U_new, s.U)
-        if lean:
-            lin = None
-        elif noisy:  # the accepted trial's expansion (lin_new is s.lin otherwise)
-            lin = lin_new
-        else:
-            lin = jax.lax.cond(accept, lin_of, lambda X, U: s.lin, X, U)
-        mu_pass = mu
-        mu_d, delta_d = _mu_down(mu, delta, sp)
-        mu_u, delta_u = _mu_up(mu, delta, sp)
-        mu = jnp.where(accept, mu_d, jnp.where(failed | retry, mu_u, mu))
-        delta = jnp.where(accept, delta_d, jnp.where(failed | retry, delta_u, delta))
-        cost = jnp.where(accept, J_new, J_cur)
-        it = s.it + stepped.astype(jnp.int32)
-        # (a select, not ``.at[it].set``: under vmap that scatter became a loop
-        # over the batch, a trip per problem)
-        slot = jnp.arange(s.history.shape[0]) == it
-        history = jnp.where(slot & stepped, cost, s.history)
+def _backward_step(plan: _Plan, s: _State, params, sp: SolverParams) -> _Pass:
+    """The backward pass of one iteration (module docstring) and the
+    certificate, checked before any step."""
+    problem = plan.problem
+    live = ~s.done
+    if plan.second_order:
+        mu, delta, bwd = _regularised_pass(plan, s, params, sp)
+        retry = jnp.zeros((), bool)
+    else:
+        # One attempt per trip of the solver's loop: a failed pass raises mu
+        # for the next trip (same X, U; not an iteration). The same sequence
+        # of passes as a loop inside the iteration, but no loop or conditional
+        # that copies the pass's outputs in the common case (measured: 15-20 %
+        # of a batched unicycle solve).
+        lin = _expansion_at(plan, s, params)
+        bwd = _backward(plan, lin, s.U, s.mu, _warm(plan, s), sp)
+        mu, delta = s.mu, s.delta
+        retry = live & ~bwd.ok & (s.mu <= sp.mu_max)
+    new = live & bwd.ok
+    if plan.carry_S:
+        # Re-base the current expected cost on the new S (eq. 8.7, last line).
+        S = jnp.where(new, bwd.Vxx, s.S)
+        P = _noise_psd(problem, S, plan.expansion)
+        J_cur = s.cost - s.noise + _noise_term(problem, s.X, s.U, P, params)
+    else:
+        S, P, J_cur = None, None, s.cost
 
-        # a failed search that more mu cannot help: _stop_rule
-        unresolvable = failed & (expected_full <= 100 * eps * jnp.abs(J_cur))
-        recheck, capped, stuck, mu, delta = _stop_rule(
-            failed, unresolvable, mu_pass, mu, delta, s.rechecked, sp
-        )
-        status = jnp.select(
-            [
-                certified,
-                (~bwd.ok & ~retry) | (capped & ~any_finite),
-                boxed | (stuck & clamp_step & (gamma < 1.0)),
-                stuck,
-            ],
-            [CONVERGED, DIVERGED, INFEASIBLE_BOX, STALLED],
-            MAX_ITERATIONS,
-        ).astype(jnp.int32)
-        done = (~can_step & ~retry) | stuck
+    lower, upper = plan.lower, plan.upper
+    Qu = _projected_gradient(bwd.Qu, s.U, lower, upper) if plan.clip else bwd.Qu
+    grad = jnp.max(jnp.abs(Qu))
+    gamma = _max_feasible_step(s.U, bwd.k, lower, upper) if plan.clamp_step else 1.0
+    expected = -(gamma * bwd.dV[0] + gamma**2 * bwd.dV[1])
+    certified = (
+        bwd.ok
+        & (mu <= sp.mu_min)
+        & (expected <= sp.tol_fun * jnp.abs(J_cur))
+        & (grad <= sp.tol_grad)
+    )
+    return _Pass(bwd, mu, delta, retry, new, S, P, J_cur, Qu, grad, gamma,
+                 expected, certified)  # fmt: skip
 
-        def kept(new, old):  # the scalars of a finished state stay as they are
-            return jnp.where(live, new, old)
 
-        return _State(
-            X=X,
-            U=U,
-            lin=lin,
-            k=jnp.where(new_bwd, bwd.k, s.k) if carry_k else None,
-            K=jnp.where(new_bwd, bwd.K, s.K) if carry_K else None,
-            mu=kept(mu, s.mu),
-            delta=kept(delta, s.delta),
-            cost=kept(cost, s.cost),
-            history=history,
-            it=it,
-            done=s.done | done,
-            status=kept(status, s.status),
-            S=S,
-            noise=kept(_noise_term(problem, X, U, P, params), s.noise),
-            expected=kept(expected_full, s.expected),
-            grad=kept(grad, s.grad),
-            rechecked=kept((s.rechecked | recheck) & ~accept, s.rechecked),
-            trial=jnp.where(searching, s.trial + 1, 0) if staged else None,
-            finite=searching & any_finite if staged else None,
-        )
+def _select(ok, new, old):
+    """Pytrees: ``new`` where ``ok``, else ``old``."""
+    return jax.tree.map(lambda a, b: jnp.where(ok, a, b), new, old)
 
-    def finish(s: _State) -> TrajOptResult:
-        k, K, Vxx = s.k, s.K, s.S
-        if not carry_K:  # the last iteration's backward pass, recomputed
-            _, _, bwd = regularised_pass(s)
-            k, K = bwd.k, bwd.K
-            Vxx = s.S if carry_S else bwd.Vxx
-        return _result(s, k, K, Vxx)
 
-    return init, body, finish
+def _trial_at(plan: _Plan, s: _State, ps: _Pass, alpha, params):
+    """A line-search trial at step ``alpha``: ``(X, U, J)`` with the noise
+    term of ``ps.P`` in ``J``."""
+    problem, bwd = plan.problem, ps.bwd
+    Xn, Un, J = _trial(problem, s.X, s.U, bwd.k, bwd.K, alpha, params, plan.lower,
+                       plan.upper, plan.clip, plan.config.unroll)  # fmt: skip
+    return Xn, Un, J + _noise_term(problem, Xn, Un, ps.P, params)
+
+
+def _decreases(ps: _Pass, alpha, J, sp: SolverParams):
+    """A real decrease, a fair share of the model's at step ``alpha``."""
+    expected = -(alpha * ps.bwd.dV[0] + alpha**2 * ps.bwd.dV[1])
+    actual = ps.J_cur - J
+    ok = actual >= sp.accept_ratio * expected
+    return jnp.isfinite(J) & (actual > 0) & ok
+
+
+def _overshoots(plan: _Plan, s: _State, ps: _Pass, Xn, Un, params, sp: SolverParams):
+    """The noisy variants' overshoot test of a trial (module docstring):
+    ``(overshoots, expansion at the trial)``.
+
+    The field ``Q_u(U; S(U))`` at the trial, from a backward pass there (its
+    own S, eqs 8.6-8.7), opposes the step by more than _CURVATURE times the
+    start's slope along it (the upper side of the strong Wolfe curvature
+    condition). Waived where the pass at the trial fails or the step is
+    truncated by the box (clamp_step, gamma < 1). The trial's expansion comes
+    back too: if the trial is accepted it is the next iteration's (carried).
+    """
+    lin_n = _linearize(plan, Xn, Un, params)
+    at = _backward(plan, lin_n, Un, ps.mu, _warm(plan, s), sp)
+    Q_at = at.Qu
+    if plan.clip:
+        Q_at = _projected_gradient(at.Qu, Un, plan.lower, plan.upper)
+    dU = Un - s.U
+    back = jnp.sum(Q_at * dU) > _CURVATURE * jnp.abs(jnp.sum(ps.Qu * dU))
+    return at.ok & back & (ps.gamma >= 1.0), lin_n
+
+
+def _parallel_search(plan: _Plan, s: _State, ps: _Pass, alphas, params, sp):
+    """Every step size's trial at once (``vmap``); the largest accepted one:
+    ``(found, X, U, J, any_finite, lin)``."""
+    Xs, Us, Js = jax.vmap(lambda a: _trial_at(plan, s, ps, a, params))(alphas)
+    goods = jax.vmap(lambda a, J: _decreases(ps, a, J, sp))(alphas, Js)
+    lin0 = s.lin if plan.noisy else None
+    lin = lin0
+    if plan.noisy:  # every step size's test (an expansion and a pass each)
+
+        def test(X, U):
+            return _overshoots(plan, s, ps, X, U, params, sp)
+
+        over, lins = jax.vmap(test)(Xs, Us)
+        tested = goods & ~over  # (none: the largest decreasing one)
+        goods = jnp.where(jnp.any(tested), tested, goods)
+    idx = jnp.argmax(goods)
+    if plan.noisy:
+        lin = _select(goods[idx], jax.tree.map(lambda a: a[idx], lins), lin0)
+    finite = jnp.any(jnp.isfinite(Js))
+    return goods[idx], Xs[idx], Us[idx], Js[idx], finite, lin
+
+
+def _sequential_search(plan: _Plan, s: _State, ps: _Pass, alphas, params, sp):
+    """Largest step first, stopping at the first accepted one:
+    ``(found, X, U, J, any_finite, lin)``."""
+    lin0 = s.lin if plan.noisy else None
+
+    def untried(c):
+        return ~c[1] & (c[0] < alphas.shape[0])
+
+    def attempt(c):  # the next trial that decreases the objective
+        i, _, X_, U_, J_, fin = c
+        Xn, Un, J = _trial_at(plan, s, ps, alphas[i], params)
+        ok = _decreases(ps, alphas[i], J, sp)
+        X_, U_, J_ = _select(ok, (Xn, Un, J), (X_, U_, J_))
+        return i + 1, ok, X_, U_, J_, fin | jnp.isfinite(J)
+
+    c0 = (0, jnp.zeros((), bool), s.X, s.U, ps.J_cur, jnp.zeros((), bool))
+    if not plan.noisy:
+        _, found, X_, U_, J_, fin = jax.lax.while_loop(untried, attempt, c0)
+        return found, X_, U_, J_, fin, lin0
+
+    # Noisy variants: the overshoot test (an expansion and a backward pass)
+    # runs only on a trial that decreases the objective; if it overshoots, the
+    # search goes on with the smaller steps, and if every decreasing trial
+    # overshoots, the first (largest) of them is taken, as without the test:
+    # the test only ever prefers a smaller step (alone, it rejected every step
+    # on the finger tap near the start, a cost of 20 where 0.005 is reached).
+    # (Not a lax.cond around the test: a host-callback expansion inside a
+    # conditional inside the loops hung XLA:CPU on the finger.)
+    def tested(c):
+        i, _, best, fin, first, has = c
+        start = (i, jnp.zeros((), bool), s.X, s.U, ps.J_cur, fin)
+        i, dec, Xc, Uc, Jc, fin = jax.lax.while_loop(untried, attempt, start)
+        over, lin_n = _overshoots(plan, s, ps, Xc, Uc, params, sp)
+        ok = dec & ~over  # (the test is wasted when none decreased)
+        cand = (Xc, Uc, Jc, lin_n)
+        first = _select(dec & ~has, cand, first)
+        return i, ok, _select(ok, cand, best), fin, first, has | dec
+
+    none = (s.X, s.U, ps.J_cur, lin0)
+    fin0, no = jnp.zeros((), bool), jnp.zeros((), bool)
+    _, found, best, fin, first, has = jax.lax.while_loop(
+        untried, tested, (0, no, none, fin0, none, no)
+    )
+    X_, U_, J_, lin_ = _select(found, best, first)
+    return found | has, X_, U_, J_, fin, lin_
+
+
+class _Search(NamedTuple):
+    """A line search's outcome (:func:`_line_search`)."""
+
+    found: jax.Array  # an accepted step
+    X: jax.Array
+    U: jax.Array
+    J: jax.Array
+    finite: jax.Array  # some trial had a finite cost
+    lin: Linearization | None  # noisy variants: the accepted trial's expansion
+    searching: jax.Array  # staged: the search goes on at the next trip
+
+
+def _line_search(
+    plan: _Plan, s: _State, ps: _Pass, can_step, params, sp: SolverParams
+) -> _Search:
+    """The forward roll-outs of one iteration, ``u = U + alpha k + K (x -
+    X)`` for the step sizes ``sp.alphas`` (times clamp_step's ``gamma``)."""
+    alphas = sp.alphas * ps.gamma
+    lin0 = s.lin if plan.noisy else None
+    if plan.staged:
+        # One trial per trip: a search whose trial is rejected goes on at the
+        # next trip with the next step size, from the same (X, U) and mu,
+        # whose backward pass (recomputed there: the same inputs, so the same
+        # gains, and for ddp the same regularisation attempts' outcome) costs
+        # a pass per rejected trial. A search loop inside the iteration runs,
+        # under vmap, every problem's search as long as the batch's longest
+        # and copies its carry; rejected trials are rare (on the 100 unicycle
+        # problems of the crocoddyl benchmark, 98 in 5216 ilqr iterations,
+        # mostly in the first five) but one in the batch is enough. Measured
+        # there, in one process: batched ilqr 122 -> 115, 117 -> 116 and 137
+        # -> 130 ms, ddp 82 -> 67 ms, the same iterations and costs (bitwise).
+        X_new, U_new, J_new = _trial_at(plan, s, ps, alphas[s.trial], params)
+        found = _decreases(ps, alphas[s.trial], J_new, sp)
+        finite = s.finite | jnp.isfinite(J_new)
+        searching = can_step & ~found & (s.trial + 1 < alphas.shape[0])
+        return _Search(found, X_new, U_new, J_new, finite, lin0, searching)
+    search = (
+        _parallel_search
+        if plan.config.line_search == "parallel"
+        else _sequential_search
+    )
+
+    def skip(_):
+        return jnp.zeros((), bool), s.X, s.U, ps.J_cur, jnp.ones((), bool), lin0
+
+    out = jax.lax.cond(
+        can_step, lambda _: search(plan, s, ps, alphas, params, sp), skip, None
+    )
+    return _Search(*out, jnp.zeros((), bool))
+
+
+def _update(
+    plan: _Plan, s: _State, ps: _Pass, search: _Search, can_step, boxed, params,
+    sp: SolverParams,
+) -> _State:  # fmt: skip
+    """The end of an iteration: accept or keep, the mu schedule (down on an
+    accepted step, up on a failed search or pass), the stopping rule and the
+    status."""
+    problem, bwd = plan.problem, ps.bwd
+    stepped = can_step & ~search.searching  # this trip ends an iteration
+    accept = can_step & search.found
+    failed = stepped & ~search.found
+
+    X = jnp.where(accept, search.X, s.X)
+    U = jnp.where(accept, search.U, s.U)
+    if plan.lean:
+        lin = None
+    elif plan.noisy:  # the accepted trial's expansion (s.lin otherwise)
+        lin = search.lin
+    else:
+        lin = jax.lax.cond(
+            accept, lambda X, U: _linearize(plan, X, U, params), lambda X, U: s.lin,
+            X, U,
+        )  # fmt: skip
+    mu, delta = ps.mu, ps.delta
+    mu_d, delta_d = _mu_down(mu, delta, sp)
+    mu_u, delta_u = _mu_up(mu, delta, sp)
+    raise_mu = failed | ps.retry
+    mu_new = jnp.where(accept, mu_d, jnp.where(raise_mu, mu_u, mu))
+    delta = jnp.where(accept, delta_d, jnp.where(raise_mu, delta_u, delta))
+    cost = jnp.where(accept, search.J, ps.J_cur)
+    it = s.it + stepped.astype(jnp.int32)
+    # (a select, not ``.at[it].set``: under vmap that scatter became a loop
+    # over the batch, a trip per problem)
+    slot = jnp.arange(s.history.shape[0]) == it
+    history = jnp.where(slot & stepped, cost, s.history)
+
+    # a failed search that more mu cannot help: _stop_rule
+    unresolvable = failed & (ps.expected <= 100 * plan.eps * jnp.abs(ps.J_cur))
+    recheck, capped, stuck, mu_new, delta = _stop_rule(
+        failed, unresolvable, mu, mu_new, delta, s.rechecked, sp
+    )
+    status = jnp.select(
+        [
+            ps.certified,
+            (~bwd.ok & ~ps.retry) | (capped & ~search.finite),
+            boxed | (stuck & plan.clamp_step & (ps.gamma < 1.0)),
+            stuck,
+        ],
+        [CONVERGED, DIVERGED, INFEASIBLE_BOX, STALLED],
+        MAX_ITERATIONS,
+    ).astype(jnp.int32)
+    done = (~can_step & ~ps.retry) | stuck
+
+    return _State(
+        X=X,
+        U=U,
+        lin=lin,
+        k=jnp.where(ps.new, bwd.k, s.k) if plan.carry_k else None,
+        K=jnp.where(ps.new, bwd.K, s.K) if plan.carry_K else None,
+        history=history,
+        it=it,
+        done=s.done | done,
+        S=ps.S,
+        trial=jnp.where(search.searching, s.trial + 1, 0) if plan.staged else None,
+        finite=search.searching & search.finite if plan.staged else None,
+        **_kept(
+            s,
+            mu=mu_new,
+            delta=delta,
+            cost=cost,
+            status=status,
+            noise=_noise_term(problem, X, U, ps.P, params),
+            expected=ps.expected,
+            grad=ps.grad,
+            rechecked=(s.rechecked | recheck) & ~accept,
+        ),
+    )
+
+
+def _iterate(plan: _Plan, s: _State, params, sp: SolverParams) -> _State:
+    """One trip of the solver's loop: backward pass and certificate, line
+    search, update.
+
+    A finished state (``s.done``) comes out unchanged, so that a batch can run
+    every problem's iteration and keep the finished ones by the selects the
+    iteration has anyway (``live`` gates every update) rather than by
+    selecting the whole state afterwards (measured on the 100 unicycle
+    problems of benchmarks/trajopt_crocoddyl.py, in one process: ilqr 126 ->
+    122 and 151 -> 145 ms, ddp 86 -> 83 ms)."""
+    ps = _backward_step(plan, s, params, sp)
+    can_step = ~s.done & ps.bwd.ok & ~ps.certified & (s.it < plan.config.max_iterations)
+    if plan.clamp_step:
+        boxed = can_step & (ps.gamma <= plan.eps)  # no feasible step left
+        can_step = can_step & ~boxed
+    else:
+        boxed = jnp.zeros((), bool)
+    search = _line_search(plan, s, ps, can_step, params, sp)
+    return _update(plan, s, ps, search, can_step, boxed, params, sp)
+
+
+def _finish(plan: _Plan, s: _State, params, sp: SolverParams) -> TrajOptResult:
+    """The result of a finished state: gains and value Hessians carried or
+    (``lean_gains``) from the last iteration's backward pass, recomputed."""
+    k, K, Vxx = s.k, s.K, s.S
+    if not plan.carry_K:
+        _, _, bwd = _regularised_pass(plan, s, params, sp)
+        k, K = bwd.k, bwd.K
+        Vxx = s.S if plan.carry_S else bwd.Vxx
+    return _result(s, k, K, Vxx)
+
+
+class SolverSteps(NamedTuple):
+    """The solver's loop in three pure, jit-able pieces for one problem
+    (:func:`solver_steps`); ``solve`` is
+
+        state = init(x0, U0, X0)
+        state = jax.lax.while_loop(lambda s: ~s.done, iterate, state)
+        result = finish(state)
+
+    Attributes:
+        init: ``(x0: [n], U0: [T, m], X0: [T+1, n] | None = None) -> state``
+            (``X0``: initial states of ``fddp``).
+        iterate: ``state -> state``: one trip of the loop (an iteration, or
+            a regularisation attempt / line-search trial that does not count
+            as one); a finished state (``state.done``) comes out unchanged, so
+            it can be ``vmap``-ed over a batch.
+        finish: ``state -> TrajOptResult``.
+
+    The state is a NamedTuple whose fields ``X``, ``U``, ``cost``, ``it``,
+    ``mu``, ``done`` and ``status`` mean what the result's do; the rest are
+    internal to the variant.
+    """
+
+    init: Callable
+    iterate: Callable
+    finish: Callable
+
+
+def solver_steps(
+    problem: Problem,
+    config: SolverConfig,
+    params,
+    sp: SolverParams,
+    dtype,
+    lean_gains: bool = False,
+) -> SolverSteps:
+    """The :class:`SolverSteps` of ``config``'s variant for ``problem`` with
+    the cost parameters ``params``, solver numbers ``sp`` and float ``dtype``
+    (the seam for code that drives the loop itself: benchmarks that time an
+    iteration, tests of a single trip).
+
+    ``lean_gains`` (the batch solver's choice): the result's gains and value
+    Hessians come from one backward pass in ``finish`` instead of being
+    carried by every iteration (:class:`_Plan`).
+    """
+    config = config.for_problem(problem)
+    if config.variant in SHOOTING_VARIANTS:
+        from pijax.trajopt import fddp
+
+        return SolverSteps(*fddp.machinery(problem, config, params, sp, dtype,
+                                           lean_gains))  # fmt: skip
+    plan = _plan(problem, config, dtype, lean_gains)
+    return SolverSteps(
+        init=lambda x0, U0, X0=None: _init_state(plan, x0, U0, params, sp, X0),
+        iterate=lambda s: _iterate(plan, s, params, sp),
+        finish=lambda s: _finish(plan, s, params, sp),
+    )
 
 
 def _check_states(config: SolverConfig, X0, shape) -> None:
@@ -1073,8 +1319,8 @@ def solve(
     Never raises inside ``jit``: failures are reported in ``status``.
     """
     _check_states(config, X0, (U0.shape[0] + 1, x0.shape[0]))
-    init, body, finish = _machinery(problem, config, params, sp, x0.dtype)
-    state = jax.lax.while_loop(lambda s: ~s.done, body, init(x0, U0, X0))
+    init, iterate, finish = solver_steps(problem, config, params, sp, x0.dtype)
+    state = jax.lax.while_loop(lambda s: ~s.done, iterate, init(x0, U0, X0))
     return finish(state)
 
 
@@ -1132,7 +1378,7 @@ def make_batch_solver(problem: Problem, config: SolverConfig, chunk: int | None 
     cap = config.max_iterations + 1 if chunk is None else chunk
 
     def pieces(params, sp, dtype):
-        return _machinery(problem, config, params, sp, dtype, lean_gains=True)
+        return solver_steps(problem, config, params, sp, dtype, lean_gains=True)
 
     @jax.jit
     def init(X0, U0, params, sp, XS):
