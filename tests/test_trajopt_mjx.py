@@ -11,7 +11,6 @@ from pijax.runner import trajopt
 
 from pijax.trajopt import (
     CONVERGED,
-    MAX_ITERATIONS,
     Expansion,
     SolverConfig,
     linearize,
@@ -75,10 +74,12 @@ def test_ddp_and_ilqr_swing_up_the_pendulum():
         assert np.max(np.abs(np.asarray(res.U))) <= 2.0 + 1e-12
     ddp, ilqr = out["ddp"], out["ilqr"]
     assert int(ddp.status) == CONVERGED
-    # Gauss-Newton converges linearly here (~760 iterations to the certificate):
-    # after 300 it is close, above DDP's optimum, and does not claim convergence
-    assert int(ilqr.status) == MAX_ITERATIONS
-    assert float(ddp.cost) < float(ilqr.cost) < (1 + 1e-2) * float(ddp.cost)
+    # Gauss-Newton converges linearly here: 756 iterations to the certificate
+    # with step sizes capped at 1, 166 with the line search's extrapolation
+    # (pijax.trajopt.solver._extrapolate); certified at DDP's optimum, from
+    # above (the certificate stops a linearly converging solve early)
+    assert int(ilqr.status) == CONVERGED
+    assert float(ddp.cost) < float(ilqr.cost) < (1 + 1e-6) * float(ddp.cost)
 
 
 def test_runner_writes_metrics_and_plots(tmp_path):

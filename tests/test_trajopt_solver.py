@@ -857,10 +857,14 @@ def test_sddp_box_qp_pendulum_converges_to_a_stationary_point(line_search):
     assert np.all(np.isfinite(hist)) and hist[-1] < 1e-3 * hist[0]
 
 
-def test_overshoot_test_leaves_noise_free_variants_and_batches_alone():
+def test_overshoot_test_leaves_noise_free_variants_and_batches_alone(monkeypatch):
     """The overshoot test needs a backward pass at each trial: only the noisy
-    variants pay it. With zero noise sddp takes ddp's path (same iterates);
-    a vmapped noisy solve equals the single solves."""
+    variants pay it. With zero noise sddp takes ddp's path without the
+    extrapolation of full steps, which the noisy variants do not take (same
+    iterates); a vmapped noisy solve equals the single solves."""
+    from pijax.trajopt import solver as solver_module
+
+    monkeypatch.setattr(solver_module, "_DOUBLINGS", 0)  # (read when traced)
     task = pendulum(dynamics="jax", noise_scale=0.0)
     T, x0, sp = task.problem.horizon, jnp.asarray(task.x0), solver_params()
     runs = {
@@ -923,3 +927,31 @@ def test_auto_derivatives_and_box_follow_the_problem():
         SolverConfig(box="clamp")
     with pytest.raises(ValueError, match="box='boxqp' needs a problem with control"):
         make_solver(free, SolverConfig(box="boxqp"))
+
+
+def test_extrapolated_steps_reach_the_newton_optimum_in_fewer_iterations(monkeypatch):
+    """Pendulum swing-up (T = 150): iLQR's Gauss-Newton model is more curved
+    than the objective along its steps (the dropped V_x f_xx terms), so its
+    full steps are too short and reduce the cost by about twice the model's
+    expectation. The line search's extrapolation (doubling an accepted full
+    step while the quadratic fit says doubling lowers the cost) must reach
+    the same certified optimum (DDP's, from the exact Newton model, to 1e-6;
+    and no farther from it than without) in at most half the iterations of
+    the search without it (``_DOUBLINGS = 0``: the step sizes capped at 1)."""
+    from pijax.trajopt import solver as solver_module
+
+    task = pendulum(dynamics="jax", horizon=150)
+    x0, U0, sp = jnp.asarray(task.x0), jnp.zeros((150, 1)), solver_params()
+
+    def run(variant):
+        return make_solver(task.problem, SolverConfig(variant))(x0, U0, task.params, sp)
+
+    ext, newton = run("ilqr"), run("ddp")
+    monkeypatch.setattr(solver_module, "_DOUBLINGS", 0)  # read when traced
+    plain = run("ilqr")
+    for res in (ext, newton, plain):
+        assert int(res.status) == CONVERGED
+    J = float(newton.cost)
+    assert float(ext.cost) == pytest.approx(J, rel=1e-6)
+    assert abs(float(ext.cost) - J) <= abs(float(plain.cost) - J)
+    assert 2 * int(ext.iterations) <= int(plain.iterations)  # measured: 45 vs 143

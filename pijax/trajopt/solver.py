@@ -18,9 +18,17 @@ out ``u = U + alpha k + K (x - X)`` for step sizes from the largest down
 (one after the other, or all at once with ``line_search="parallel"``) and
 accept the largest one that really decreases the cost by at least
 ``accept_ratio`` of the decrease the local model expects. A line search
-that finds no such step raises ``mu``. (For pure-JAX dynamics the batch
-solver's sequential search takes one trial per trip of its loop, the next
-step size at the next trip: the same steps, :func:`make_batch_solver`.)
+that finds no such step raises ``mu``. Where the largest step size was
+accepted and the cost fell by more than ``2/3`` of the first-order term
+``-alpha dV_0`` (the quadratic fit along the step says twice the step is
+lower still), the noise-free variants (not ``clamp_step``) then double the
+step while that holds and the cost keeps falling, at most 9 times
+(:func:`_extrapolate`): iLQR's Gauss-Newton steps are too short where its
+model is more curved than the cost (the pendulum swing-up: 756 iterations
+with steps capped at 1, 166 with the extrapolation, at a cost 1.1e-8
+relative lower). (For pure-JAX dynamics the batch solver's sequential search
+takes one trial per trip of its loop, the next step size at the next trip:
+the same steps, :func:`make_batch_solver`.)
 
 Stopping rule (the status says which rule ended the solve):
 
@@ -126,6 +134,10 @@ SHOOTING_VARIANTS = ("fddp",)
 # c_2 of a strong Wolfe curvature condition (0.9, the usual one for Newton-type
 # steps).
 _CURVATURE = 0.9
+# Extrapolation of an accepted largest step (:func:`_extrapolate`): at most
+# this many doublings, the backtracking grid's ten sizes 2^0 .. 2^-9 mirrored
+# (steps up to 2^9 times the largest).
+_DOUBLINGS = 9
 BOX_MODES = ("none", "boxqp", "clamp_step")
 AUTO = "auto"  # derivatives / box chosen for the problem (SolverConfig.for_problem)
 LINE_SEARCHES = ("sequential", "parallel")
@@ -175,7 +187,8 @@ class SolverConfig:
             bounds, ``"none"`` without.
         max_iterations: iteration cap (also the cost-history length). 1000 by
             default: Gauss-Newton (iLQR, iLQG) converges linearly and the
-            swing-ups need several hundred iterations (pendulum iLQR ~760).
+            swing-ups need a few hundred iterations (pendulum iLQR 166,
+            cart-pole iLQR 716 with steps capped at 1).
         eig_fix: apply the thesis's eigenvalue fix of ``Q_uu`` (8.2).
         boxqp_iterations: fixed projected-Newton iterations.
         mjx_batch_size: ``lax.map`` batch for ``mjx_autodiff``.
@@ -662,6 +675,9 @@ class _Plan:
     # MJX step the expansion it repeats is dearer, and that case is not
     # measured.
     staged: bool
+    # the line search extrapolates an accepted largest step (_extrapolate):
+    # the noise-free variants without clamp_step's step-size reduction
+    extrapolate: bool
     terms: dict  # step_terms of the full (False) and Gauss-Newton (True) model
 
 
@@ -706,6 +722,7 @@ def _plan(problem: Problem, config: SolverConfig, dtype, lean_gains=False) -> _P
         carry_k=use_boxqp or carry_K,  # the box-QP's warm start
         carry_S=noisy or carry_K,  # the noise term's value Hessians
         staged=in_pass and lean_gains and config.line_search == "sequential",
+        extrapolate=not noisy and config.box != "clamp_step",
         terms={
             gn: step_terms(problem, gauss_newton if gn else expansion)
             for gn in (False, True)
@@ -979,6 +996,45 @@ def _decreases(ps: _Pass, alpha, J, sp: SolverParams):
     return jnp.isfinite(J) & (actual > 0) & ok
 
 
+def _promising(ps: _Pass, alpha, J):
+    """Doubling the step ``alpha`` is expected to lower the objective ``J``
+    there further: the quadratic through the objective at 0, its slope
+    ``dV_0`` (the model's first-order term, eq. 2.89) and ``J`` at ``alpha``
+    has ``q(2 alpha) < q(alpha)``, i.e. its minimum beyond ``1.5 alpha``,
+    i.e. the measured reduction exceeds ``2/3`` of the first-order one
+    (an exact Newton step on a quadratic reduces by ``1/2`` of it: never)."""
+    slope = ps.bwd.dV[0]
+    return (slope < 0) & jnp.isfinite(J) & (ps.J_cur - J > (2.0 / 3.0) * alpha * -slope)
+
+
+def _extrapolate(plan: _Plan, s: _State, ps: _Pass, go, alpha, X, U, J, params):
+    """The step past an accepted largest step size ``alpha`` (``go``): while
+    doubling is :func:`_promising`, roll out twice the step and keep it
+    where it lowers the objective further (at most ``_DOUBLINGS`` times;
+    the extrapolation of line searches for Newton-type steps, Nocedal &
+    Wright 2006, section 3.5). Where the Gauss-Newton model's curvature
+    exceeds the objective's along the step (iLQR away from small residuals:
+    the dropped ``V_x f_xx`` terms), its full steps are too short, each
+    iteration reducing the cost by about twice what the model expects, and
+    the solve converges slowly; measured on the pendulum swing-up (T = 200,
+    float64): 756 iterations without, at mu = 0 and a full step every
+    iteration from the 12th. ``(X, U, J)`` of the step taken."""
+
+    def more(c):
+        return c[0] & (c[1] < _DOUBLINGS)
+
+    def double(c):
+        _, i, a, X_, U_, J_ = c
+        Xn, Un, Jn = _trial_at(plan, s, ps, 2.0 * a, params)
+        better = jnp.isfinite(Jn) & (Jn < J_)
+        a, X_, U_, J_ = _select(better, (2.0 * a, Xn, Un, Jn), (a, X_, U_, J_))
+        return better & _promising(ps, a, J_), i + 1, a, X_, U_, J_
+
+    c0 = (go & _promising(ps, alpha, J), 0, alpha, X, U, J)
+    _, _, _, X, U, J = jax.lax.while_loop(more, double, c0)
+    return X, U, J
+
+
 def _overshoots(plan: _Plan, s: _State, ps: _Pass, Xn, Un, params, sp: SolverParams):
     """The noisy variants' overshoot test of a trial (module docstring):
     ``(overshoots, expansion at the trial)``.
@@ -1019,7 +1075,11 @@ def _parallel_search(plan: _Plan, s: _State, ps: _Pass, alphas, params, sp):
     if plan.noisy:
         lin = _select(goods[idx], jax.tree.map(lambda a: a[idx], lins), lin0)
     finite = jnp.any(jnp.isfinite(Js))
-    return goods[idx], Xs[idx], Us[idx], Js[idx], finite, lin
+    X, U, J = Xs[idx], Us[idx], Js[idx]
+    if plan.extrapolate:
+        go = goods[idx] & (idx == 0)
+        X, U, J = _extrapolate(plan, s, ps, go, alphas[0], X, U, J, params)
+    return goods[idx], X, U, J, finite, lin
 
 
 def _sequential_search(plan: _Plan, s: _State, ps: _Pass, alphas, params, sp):
@@ -1039,7 +1099,10 @@ def _sequential_search(plan: _Plan, s: _State, ps: _Pass, alphas, params, sp):
 
     c0 = (0, jnp.zeros((), bool), s.X, s.U, ps.J_cur, jnp.zeros((), bool))
     if not plan.noisy:
-        _, found, X_, U_, J_, fin = jax.lax.while_loop(untried, attempt, c0)
+        i, found, X_, U_, J_, fin = jax.lax.while_loop(untried, attempt, c0)
+        if plan.extrapolate:
+            go = found & (i == 1)
+            X_, U_, J_ = _extrapolate(plan, s, ps, go, alphas[0], X_, U_, J_, params)
         return found, X_, U_, J_, fin, lin0
 
     # Noisy variants: the overshoot test (an expansion and a backward pass)
@@ -1103,6 +1166,11 @@ def _line_search(
         X_new, U_new, J_new = _trial_at(plan, s, ps, alphas[s.trial], params)
         found = _decreases(ps, alphas[s.trial], J_new, sp)
         finite = s.finite | jnp.isfinite(J_new)
+        if plan.extrapolate:
+            go = found & (s.trial == 0)
+            X_new, U_new, J_new = _extrapolate(
+                plan, s, ps, go, alphas[0], X_new, U_new, J_new, params
+            )
         searching = can_step & ~found & (s.trial + 1 < alphas.shape[0])
         return _Search(found, X_new, U_new, J_new, finite, lin0, searching)
     search = (
