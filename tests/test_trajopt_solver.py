@@ -293,6 +293,21 @@ def test_vmap_over_start_states_matches_single_solves():
         assert np.abs(its).max() <= 1
 
 
+def _first_pass_ok(problem, x0, U0, params, expansion, mu=0.0) -> bool:
+    """Whether the backward pass at the roll-out of ``U0`` from ``x0`` finds
+    every ``Q_uu + mu I`` positive definite (a test's precondition), in one
+    compiled call (op by op it took 40 s on a loaded machine, compiled 9 s)."""
+    inf = jnp.full(problem.n_control, jnp.inf)
+
+    @jax.jit
+    def ok(x0, U0, params, mu):
+        X = rollout(problem, x0, U0, params)
+        lin = linearize(problem, X, U0, params, expansion)
+        return backward_pass(lin, U0, mu, 0.0, -inf, inf, U0, expansion).ok
+
+    return bool(ok(x0, U0, params, mu))
+
+
 @functools.cache
 def _four_unicycle_starts(variant):
     """Four unicycle starts (horizon 30) far from the goal, solved one by one
@@ -316,10 +331,7 @@ def test_batched_ddp_regularisation_matches_single_solves():
     per attempt): each problem must still follow its own solve exactly."""
     p, params, X0, U0, sp, solver, singles, compact = _four_unicycle_starts("ddp")
     # the precondition: the full model at the start is not positive definite
-    inf = jnp.full(2, jnp.inf)
-    lin = linearize(p, rollout(p, X0[0], U0, params), U0, params, Expansion(2, 0))
-    first = backward_pass(lin, U0, sp.mu_init, 0.0, -inf, inf, U0, Expansion(2, 0))
-    assert not bool(first.ok)
+    assert not _first_pass_ok(p, X0[0], U0, params, Expansion(2, 0), sp.mu_init)
     batch = jax.vmap(solver, in_axes=(0, None, None, None))(X0, U0, params, sp)
     for i in range(4):
         single = singles[i]
@@ -388,10 +400,8 @@ def test_ilqr_raises_mu_across_trips_where_its_model_is_not_convex():
         discrete=True,
     )
     U0, sp = jnp.zeros((horizon, 1)), solver_params()
-    inf = jnp.full(1, jnp.inf)
     x0s = jnp.asarray([[0.5], [-0.2], [1.5]])
-    lin = linearize(problem, rollout(problem, x0s[0], U0, {}), U0, {}, Expansion(1, 0))
-    assert not bool(backward_pass(lin, U0, 0.0, 0.0, -inf, inf, U0, Expansion(1, 0)).ok)
+    assert not _first_pass_ok(problem, x0s[0], U0, {}, Expansion(1, 0))
     solver = make_solver(problem, SolverConfig("ilqr", max_iterations=100))
     batch = make_batch_solver(problem, SolverConfig("ilqr", max_iterations=100))(
         x0s, U0, {}, sp
