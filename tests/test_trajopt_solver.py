@@ -24,6 +24,7 @@ from pijax.trajopt import (
     SolverConfig,
     backward_pass,
     box_qp,
+    forward_pass,
     linearize,
     make_batch_solver,
     make_mpc,
@@ -32,6 +33,7 @@ from pijax.trajopt import (
     rollout,
     solve,
     solver_params,
+    solver_steps,
     trajectory_cost,
 )
 
@@ -291,6 +293,21 @@ def test_vmap_over_start_states_matches_single_solves():
         assert np.abs(its).max() <= 1
 
 
+def _first_pass_ok(problem, x0, U0, params, expansion, mu=0.0) -> bool:
+    """Whether the backward pass at the roll-out of ``U0`` from ``x0`` finds
+    every ``Q_uu + mu I`` positive definite (a test's precondition), in one
+    compiled call (op by op it took 40 s on a loaded machine, compiled 9 s)."""
+    inf = jnp.full(problem.n_control, jnp.inf)
+
+    @jax.jit
+    def ok(x0, U0, params, mu):
+        X = rollout(problem, x0, U0, params)
+        lin = linearize(problem, X, U0, params, expansion)
+        return backward_pass(lin, U0, mu, 0.0, -inf, inf, U0, expansion).ok
+
+    return bool(ok(x0, U0, params, mu))
+
+
 @functools.cache
 def _four_unicycle_starts(variant):
     """Four unicycle starts (horizon 30) far from the goal, solved one by one
@@ -314,10 +331,7 @@ def test_batched_ddp_regularisation_matches_single_solves():
     per attempt): each problem must still follow its own solve exactly."""
     p, params, X0, U0, sp, solver, singles, compact = _four_unicycle_starts("ddp")
     # the precondition: the full model at the start is not positive definite
-    inf = jnp.full(2, jnp.inf)
-    lin = linearize(p, rollout(p, X0[0], U0, params), U0, params, Expansion(2, 0))
-    first = backward_pass(lin, U0, sp.mu_init, 0.0, -inf, inf, U0, Expansion(2, 0))
-    assert not bool(first.ok)
+    assert not _first_pass_ok(p, X0[0], U0, params, Expansion(2, 0), sp.mu_init)
     batch = jax.vmap(solver, in_axes=(0, None, None, None))(X0, U0, params, sp)
     for i in range(4):
         single = singles[i]
@@ -338,11 +352,9 @@ def test_batch_line_search_takes_one_trial_a_trip_and_follows_each_problem(varia
     same iterations, cost history (one entry per iteration, not per trip),
     mu, controls and status. A trip leaves a finished problem's state as it
     is (bitwise), whatever the state."""
-    from pijax.trajopt.solver import _machinery
-
     p, params, X0, U0, sp, _, singles, out = _four_unicycle_starts(variant)
     config = SolverConfig(variant)
-    init, body, _ = _machinery(p, config, params, sp, X0.dtype, lean_gains=True)
+    init, body, _ = solver_steps(p, config, params, sp, X0.dtype, lean_gains=True)
     state = jax.jit(jax.vmap(lambda x0: init(x0, U0)))(X0)
     trip = jax.jit(jax.vmap(body))
     went_on = np.zeros(4, bool)
@@ -388,10 +400,8 @@ def test_ilqr_raises_mu_across_trips_where_its_model_is_not_convex():
         discrete=True,
     )
     U0, sp = jnp.zeros((horizon, 1)), solver_params()
-    inf = jnp.full(1, jnp.inf)
     x0s = jnp.asarray([[0.5], [-0.2], [1.5]])
-    lin = linearize(problem, rollout(problem, x0s[0], U0, {}), U0, {}, Expansion(1, 0))
-    assert not bool(backward_pass(lin, U0, 0.0, 0.0, -inf, inf, U0, Expansion(1, 0)).ok)
+    assert not _first_pass_ok(problem, x0s[0], U0, {}, Expansion(1, 0))
     solver = make_solver(problem, SolverConfig("ilqr", max_iterations=100))
     batch = make_batch_solver(problem, SolverConfig("ilqr", max_iterations=100))(
         x0s, U0, {}, sp
@@ -652,7 +662,7 @@ def test_vmapped_line_search_trial_runs_batch_last_and_equals_each_problem():
     once with the batch axis last; with clipped controls, per-problem step
     sizes and a nested vmap over step sizes (the parallel line search) it must
     give each problem's own rollout and cost."""
-    from pijax.trajopt.solver import _forward, _trial
+    from pijax.trajopt.solver import _trial
 
     task = pendulum(horizon=30)
     p, params = task.problem, task.params
@@ -676,7 +686,7 @@ def test_vmapped_line_search_trial_runs_batch_last_and_equals_each_problem():
 
     @jax.jit  # the reference: one problem's rollout and cost, compiled once
     def reference(X, U, k, K, alpha):
-        Xn, Un = _forward(p, X, U, k, K, alpha, params, lower, upper, True)
+        Xn, Un = forward_pass(p, X, U, k, K, alpha, params, lower, upper, True)
         return Xn, Un, trajectory_cost(p, Xn, Un, params)
 
     for i in range(4):
@@ -857,10 +867,14 @@ def test_sddp_box_qp_pendulum_converges_to_a_stationary_point(line_search):
     assert np.all(np.isfinite(hist)) and hist[-1] < 1e-3 * hist[0]
 
 
-def test_overshoot_test_leaves_noise_free_variants_and_batches_alone():
+def test_overshoot_test_leaves_noise_free_variants_and_batches_alone(monkeypatch):
     """The overshoot test needs a backward pass at each trial: only the noisy
-    variants pay it. With zero noise sddp takes ddp's path (same iterates);
-    a vmapped noisy solve equals the single solves."""
+    variants pay it. With zero noise sddp takes ddp's path without the
+    extrapolation of full steps, which the noisy variants do not take (same
+    iterates); a vmapped noisy solve equals the single solves."""
+    from pijax.trajopt import solver as solver_module
+
+    monkeypatch.setattr(solver_module, "_DOUBLINGS", 0)  # (read when traced)
     task = pendulum(dynamics="jax", noise_scale=0.0)
     T, x0, sp = task.problem.horizon, jnp.asarray(task.x0), solver_params()
     runs = {
@@ -923,3 +937,31 @@ def test_auto_derivatives_and_box_follow_the_problem():
         SolverConfig(box="clamp")
     with pytest.raises(ValueError, match="box='boxqp' needs a problem with control"):
         make_solver(free, SolverConfig(box="boxqp"))
+
+
+def test_extrapolated_steps_reach_the_newton_optimum_in_fewer_iterations(monkeypatch):
+    """Pendulum swing-up (T = 150): iLQR's Gauss-Newton model is more curved
+    than the objective along its steps (the dropped V_x f_xx terms), so its
+    full steps are too short and reduce the cost by about twice the model's
+    expectation. The line search's extrapolation (doubling an accepted full
+    step while the quadratic fit says doubling lowers the cost) must reach
+    the same certified optimum (DDP's, from the exact Newton model, to 1e-6;
+    and no farther from it than without) in at most half the iterations of
+    the search without it (``_DOUBLINGS = 0``: the step sizes capped at 1)."""
+    from pijax.trajopt import solver as solver_module
+
+    task = pendulum(dynamics="jax", horizon=150)
+    x0, U0, sp = jnp.asarray(task.x0), jnp.zeros((150, 1)), solver_params()
+
+    def run(variant):
+        return make_solver(task.problem, SolverConfig(variant))(x0, U0, task.params, sp)
+
+    ext, newton = run("ilqr"), run("ddp")
+    monkeypatch.setattr(solver_module, "_DOUBLINGS", 0)  # read when traced
+    plain = run("ilqr")
+    for res in (ext, newton, plain):
+        assert int(res.status) == CONVERGED
+    J = float(newton.cost)
+    assert float(ext.cost) == pytest.approx(J, rel=1e-6)
+    assert abs(float(ext.cost) - J) <= abs(float(plain.cost) - J)
+    assert 2 * int(ext.iterations) <= int(plain.iterations)  # measured: 45 vs 143
