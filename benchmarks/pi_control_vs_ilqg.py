@@ -33,26 +33,19 @@ files)
 from __future__ import annotations
 
 import argparse
-import pathlib
-import sys
 import time
 
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
+import jax
+import jax.numpy as jnp
+import numpy as np
+from pijax.experiments.kit.configs import composed as _cfg
+from pijax.runner import pi_control as pic_runner
+from pijax.runner import trajopt as trajopt_runner
 
 import pijax  # noqa: F401  (XLA flags)
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from pijax.experiments.repro.configs import composed as _cfg  # noqa: E402
-from pijax.runner import pi_control as pic_runner  # noqa: E402
-from pijax.runner import trajopt as trajopt_runner  # noqa: E402
-
-from pijax import envs  # noqa: E402
-from pijax import pi_control as pc  # noqa: E402
-from pijax.trajopt.problem import Problem, rollout  # noqa: E402
+from pijax import envs
+from pijax import pi_control as pc
+from pijax.trajopt.problem import Problem, rollout
 
 
 def timed(fn, *args, repeats=1):

@@ -3,7 +3,7 @@
 pytest puts ``tests/`` on ``sys.path`` (no ``__init__.py`` here, the default
 ``prepend`` import mode), so a test file imports this module as ``helpers``.
 
-- :data:`ROOT`: the repository root.
+- :data:`ROOT`: the repository root; :data:`CONFIGS`: its ``configs/``.
 - :func:`cli_env`: the environment of a child process (the parent's, with the
   repository on ``PYTHONPATH`` for a source tree that was not installed).
 - :func:`run_cli`: ``python -m pijax.runner.run <args>`` in a child process,
@@ -23,24 +23,37 @@ import sys
 from pijax.experiments.kit.configs import composed, load
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "configs"
 CLI = ("-m", "pijax.runner.run")
 
-__all__ = ["CLI", "ROOT", "cli_env", "composed", "load", "run_cli", "run_python"]
+__all__ = [
+    "CLI",
+    "CONFIGS",
+    "ROOT",
+    "cli_env",
+    "composed",
+    "load",
+    "run_cli",
+    "run_python",
+]
 
 
-def cli_env(**extra: str) -> dict[str, str]:
-    """``os.environ`` with ``PYTHONPATH`` led by :data:`ROOT`, plus ``extra``."""
-    path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)
-    return dict(os.environ, PYTHONPATH=path, **extra)
+def cli_env(unset=(), **extra: str) -> dict[str, str]:
+    """``os.environ`` less the names in ``unset``, with ``PYTHONPATH`` led by
+    :data:`ROOT`, plus ``extra`` (a ``PYTHONPATH`` in it goes before ROOT)."""
+    first = extra.pop("PYTHONPATH", None)
+    parts = (first, str(ROOT), os.environ.get("PYTHONPATH"))
+    base = {k: v for k, v in os.environ.items() if k not in unset}
+    return dict(base, PYTHONPATH=os.pathsep.join(p for p in parts if p), **extra)
 
 
-def _run(argv, cwd, timeout, env, umask):
+def _run(argv, cwd, timeout, env, unset, umask):
     old = os.umask(umask) if umask is not None else None  # the child inherits it
     try:
         return subprocess.run(
             [sys.executable, *argv],
             cwd=cwd,
-            env=cli_env(**(env or {})),
+            env=cli_env(unset, **(env or {})),
             capture_output=True,
             text=True,
             timeout=timeout,
@@ -51,7 +64,12 @@ def _run(argv, cwd, timeout, env, umask):
 
 
 def run_cli(
-    *args: str, cwd, timeout: float = 300, env=None, umask: int | None = None
+    *args: str,
+    cwd,
+    timeout: float = 300,
+    env=None,
+    unset=(),
+    umask: int | None = None,
 ) -> subprocess.CompletedProcess:
     """``pijax-run <args>`` (as ``python -m pijax.runner.run``) in folder ``cwd``.
 
@@ -60,13 +78,14 @@ def run_cli(
         cwd: the working folder (Hydra's ``outputs/`` go there).
         timeout: seconds before ``subprocess.TimeoutExpired``.
         env: variables added to :func:`cli_env`.
+        unset: names of the parent's variables the child does not get.
         umask: the child's umask (``None``: the parent's).
     """
-    return _run([*CLI, *args], cwd, timeout, env, umask)
+    return _run([*CLI, *args], cwd, timeout, env, unset, umask)
 
 
 def run_python(
-    code: str, cwd=ROOT, timeout: float = 300, env=None
+    code: str, *argv: str, cwd=ROOT, timeout: float = 300, env=None, unset=()
 ) -> subprocess.CompletedProcess:
-    """``python -c <code>`` in folder ``cwd`` (see :func:`run_cli`)."""
-    return _run(["-c", code], cwd, timeout, env, None)
+    """``python -c <code> <argv>`` in folder ``cwd`` (see :func:`run_cli`)."""
+    return _run(["-c", code, *argv], cwd, timeout, env, unset, None)

@@ -23,12 +23,10 @@ import os
 import pathlib
 
 import pytest
+from helpers import CONFIGS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "configs"
 
 
 def _pairs():

@@ -26,18 +26,14 @@ from __future__ import annotations
 import json
 import os
 import pathlib
-import subprocess
-import sys
 
 import jax
 import pytest
-from pijax.experiments.repro import configs
+from helpers import composed, run_cli
 from pijax.runner import run as runner
 from pijax.runner.registry import ALGORITHMS, TASK_KIND_FOR_FAMILY
 
 from pijax import envs
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 PAIRS = [
     (task, algo)
@@ -123,20 +119,11 @@ def test_refused_pairs_fail_preflight_with_one_line(
 
 
 def _cli(args, out: pathlib.Path, timeout=3000):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pijax.runner.run",
-            *args,
-            "progress=false",
-            f"hydra.run.dir={out}",
-        ],
+    r = run_cli(
+        *args,
+        "progress=false",
+        f"hydra.run.dir={out}",
         cwd=out.parent,
-        env=env,
-        capture_output=True,
-        text=True,
         timeout=timeout,
     )
     metrics = out / "metrics.json"
@@ -222,4 +209,4 @@ def test_known_failures_name_registered_pairs():
 def test_composed_defaults_are_what_the_test_composes():
     """The helper above composes exactly as the runner's documented path."""
     plain, _ = _composed_with_choices(["task=pendulum"])
-    assert plain == configs.composed(["task=pendulum"])
+    assert plain == composed(["task=pendulum"])

@@ -9,8 +9,6 @@ environment; ``pijax.provenance`` records what produced a result.
 from __future__ import annotations
 
 import json
-import os
-import pathlib
 import re
 import shutil
 import subprocess
@@ -20,6 +18,7 @@ import tomllib
 from importlib import metadata, util
 
 import pytest
+from helpers import ROOT, run_python
 from packaging.requirements import Requirement
 from pijax.runner import io
 
@@ -27,7 +26,6 @@ import pijax
 from pijax import _mujoco
 from pijax import provenance as prov
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 LOCK = ROOT / "requirements.lock"
 
 
@@ -225,15 +223,13 @@ CHILD = textwrap.dedent(
 def child(tmp_path_factory):
     out = tmp_path_factory.mktemp("child") / "out.json"
     flags = "--xla_force_host_platform_device_count=2"
-    env = dict(os.environ, XLA_FLAGS=flags, PYTHONPATH=str(ROOT))
-    env.pop("JAX_ENABLE_X64", None)
-    r = subprocess.run(
-        [sys.executable, "-c", CHILD, str(out)],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=120,
+    r = run_python(
+        CHILD,
+        str(out),
         cwd=out.parent,
+        timeout=120,
+        env={"XLA_FLAGS": flags},
+        unset=("JAX_ENABLE_X64",),
     )
     assert r.returncode == 0, r.stderr
     return r, json.loads(out.read_text())
@@ -261,14 +257,6 @@ def test_a_plain_mjx_import_after_pijax_is_quiet(tmp_path):
     """A user's script that imports MJX itself (not through pijax.import_mjx)
     after ``import pijax``: the import hook keeps its notices off stdout."""
     code = "import pijax\nfrom mujoco import mjx\nprint('ready', mjx.__name__)\n"
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    r = subprocess.run(
-        [sys.executable, "-c", code],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=tmp_path,
-    )
+    r = run_python(code, cwd=tmp_path, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout == "ready mujoco.mjx\n" and r.stderr == ""

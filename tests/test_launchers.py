@@ -3,30 +3,19 @@ multirun, and the same two points as one ``+grid`` call, give the same
 per-point outputs."""
 
 import json
-import os
 import pathlib
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from helpers import run_cli
 from pijax.runner.grid import grid_points, point_dirname
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 SMALL = ["task=reach_1dof", "runs=2", "updates=4", "progress=false", "x64=true"]
 
 
 def _cli(*args, cwd, multirun=False):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
     flags = ["-m"] if multirun else []
-    return subprocess.run(
-        [sys.executable, "-m", "pijax.runner.run", *flags, *SMALL, *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    return run_cli(*flags, *SMALL, *args, cwd=cwd, timeout=600)
 
 
 def _metrics(folder: pathlib.Path) -> dict:

@@ -89,10 +89,10 @@ def test_bad_settings_are_refused():
 
 @pytest.mark.slow
 def test_runner_runs_mppi_closed_loop_on_the_pendulum(tmp_path):
-    from pijax.experiments.repro import configs
+    from helpers import composed
     from pijax.runner import pi_control as runner
 
-    cfg = configs.composed(
+    cfg = composed(
         [
             "task=pendulum",
             "algo=mppi",

@@ -356,10 +356,10 @@ def test_nan_samples_get_zero_weight_and_are_counted():
 
 @pytest.mark.slow
 def test_runner_solves_a_pendulum_with_pi_control(tmp_path):
-    from pijax.experiments.repro import configs
+    from helpers import composed
     from pijax.runner import pi_control as runner
 
-    cfg = configs.composed(
+    cfg = composed(
         [
             "task=pendulum",
             "task.horizon=30",

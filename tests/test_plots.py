@@ -1,15 +1,11 @@
 """Every figure type renders once, labels every curve, and keeps its bands visible."""
 
-import os
-import pathlib
 import subprocess
-import sys
 
 import numpy as np
 import pytest
+from helpers import load, run_python
 from pijax.runner import plots, plots_arms
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def _legend(ax) -> list[str]:
@@ -129,16 +125,8 @@ def test_planar_arm_and_arm_figures_label_every_curve(tmp_path):
 
 
 def _python(code: str, **env) -> subprocess.CompletedProcess:
-    clean = {
-        k: v for k, v in os.environ.items() if k not in ("MPLBACKEND", "MUJOCO_GL")
-    }
-    return subprocess.run(
-        [sys.executable, "-c", code],
-        env=clean | {"PYTHONPATH": str(ROOT)} | env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    unset = ("MPLBACKEND", "MUJOCO_GL")
+    return run_python(code, timeout=120, env=env, unset=unset)
 
 
 @pytest.mark.slow
@@ -162,7 +150,6 @@ def test_compare_beyond_runs_a_pair_with_the_runners_settings():
     """The beyond-the-thesis comparison composes its configs as ``pijax-run``
     does (it once imported a helper that had moved, unnoticed)."""
     from pijax.experiments import compare_beyond
-    from pijax.experiments.repro.configs import load
 
     out = compare_beyond.run_pair("viapoint_ndof", "pibb", {"dof": 2}, 2, 4, 0)
     assert out["runs"] == 2 and out["updates"] == 4

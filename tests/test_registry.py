@@ -6,16 +6,11 @@ compiles nothing; each task is built with one algorithm that can solve it and
 each algorithm with one cheap task of its kind.
 """
 
-import pathlib
-
 import pytest
-from pijax.experiments.repro import configs
+from helpers import CONFIGS, composed
 from pijax.runner.registry import ALGORITHMS, TASK_KIND_FOR_FAMILY
 
 from pijax import envs
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "configs"
 
 # The algorithm each task kind is built with, and the task each family is.
 ALGO_FOR_KIND = {"episodic": "pi2", "trajopt": "ilqg"}
@@ -30,7 +25,7 @@ EXTRA_ALGO = {"pi_control": ["task.dynamics=jax"]}
 def _build(overrides):
     from pijax.runner.run import build
 
-    plain = configs.composed(overrides)
+    plain = composed(overrides)
     return plain, build(plain)
 
 

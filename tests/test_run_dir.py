@@ -22,8 +22,8 @@ import textwrap
 import jax
 import numpy as np
 import pytest
+from helpers import CLI, cli_env, composed, run_cli
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 TINY = ["task=reach_1dof", "runs=1", "updates=2", "progress=false"]
 
 
@@ -46,10 +46,9 @@ def _refused(*args) -> str:
 
 def _finished(folder: pathlib.Path, cfg_overrides=()) -> dict:
     """A folder holding a finished run's metrics.json of the config TINY (+)."""
-    from pijax.experiments.repro import configs
 
     folder.mkdir(parents=True, exist_ok=True)
-    cfg = configs.composed([*TINY, *cfg_overrides])
+    cfg = composed([*TINY, *cfg_overrides])
     (folder / "metrics.json").write_text(json.dumps({"config": cfg}))
     return cfg
 
@@ -134,19 +133,17 @@ def test_two_processes_into_one_folder_second_exits_2_first_as_alone(tmp_path):
     """Both started together (the issue's case: both exited 0, one's results
     lost): one runs, the other exits 2 with one line, either naming the
     running holder or, had the first finished already, its finished result."""
-    from pijax.experiments.repro import configs
     from pijax.runner import policy_search, rundir
     from pijax.runner.run import _set_precision, build
 
     args = ["task=reach_1dof", "runs=1", "updates=20", "checkpoint_every=2"]
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
     folder = tmp_path / "shared"
     procs = {
         seed: subprocess.Popen(
-            [sys.executable, "-m", "pijax.runner.run", *args, f"seed={seed}"]
+            [sys.executable, *CLI, *args, f"seed={seed}"]
             + ["progress=false", f"hydra.run.dir={folder}"],
             cwd=tmp_path,
-            env=env,
+            env=cli_env(),
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -168,7 +165,7 @@ def test_two_processes_into_one_folder_second_exits_2_first_as_alone(tmp_path):
         or "holds a finished run" in lines[0]
     ), lines
     # the winner's results are those of the same run alone
-    cfg = configs.composed([*args, f"seed={winner}", "progress=false"])
+    cfg = composed([*args, f"seed={winner}", "progress=false"])
     alone = tmp_path / "alone"
     alone.mkdir()
     x64 = bool(jax.config.jax_enable_x64)
@@ -307,22 +304,14 @@ def test_a_multirun_with_a_failing_job_runs_the_others_and_summarizes(tmp_path):
     from pijax.runner import rundir
 
     sweep = tmp_path / "sweep"
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pijax.runner.run",
-            "-m",
-            *TINY,
-            "checkpoint_every=1",
-            "debug.stop_after=1,2",  # job 0 stops early (exit 3), job 1 runs on
-            "hydra.sweep.subdir=${hydra.job.num}",
-            f"hydra.sweep.dir={sweep}",
-        ],
+    r = run_cli(
+        "-m",
+        *TINY,
+        "checkpoint_every=1",
+        "debug.stop_after=1,2",  # job 0 stops early (exit 3), job 1 runs on
+        "hydra.sweep.subdir=${hydra.job.num}",
+        f"hydra.sweep.dir={sweep}",
         cwd=tmp_path,
-        env=dict(os.environ, PYTHONPATH=str(ROOT)),
-        capture_output=True,
-        text=True,
         timeout=400,
     )
     assert r.returncode == 3, r.stderr  # the sweep's exit code: not all succeeded
@@ -429,11 +418,10 @@ def test_other_config_trees_and_grids_are_checked_before_hydra(tmp_path):
 def test_a_flipped_byte_in_a_checkpoint_is_refused_in_preflight(tmp_path):
     import zipfile
 
-    from pijax.experiments.repro import configs
     from pijax.runner import io as pio
     from pijax.runner import policy_search
 
-    cfg = configs.composed([*TINY, "resume=true"])
+    cfg = composed([*TINY, "resume=true"])
     folder = tmp_path / "run"
     path = folder / policy_search.CHECKPOINT
     hashed = policy_search.hashed_config(cfg)

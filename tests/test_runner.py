@@ -1,33 +1,13 @@
 """The Hydra runner: happy path through the CLI, bad input, determinism, resume."""
 
 import json
-import os
-import pathlib
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from helpers import ROOT
+from helpers import composed as _compose
+from helpers import run_cli as _cli
 from omegaconf import OmegaConf
-from pijax.experiments.repro import configs
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-
-def _cli(*args, cwd):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    return subprocess.run(
-        [sys.executable, "-m", "pijax.runner.run", *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-
-
-_compose = configs.composed
-
 
 SMALL = [
     "task=reach_1dof",
@@ -181,21 +161,12 @@ def test_a_mismatched_mujoco_mjx_install_is_refused_in_one_line(tmp_path):
         "Metadata-Version: 2.1\nName: mujoco-mjx\nVersion: 3.17.0\n"
     )
     out = tmp_path / "run"
-    env = dict(os.environ, PYTHONPATH=f"{fake}{os.pathsep}{ROOT}")
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pijax.runner.run",
-            "task=pendulum",
-            "algo=ilqr",
-            f"hydra.run.dir={out}",
-        ],
+    r = _cli(
+        "task=pendulum",
+        "algo=ilqr",
+        f"hydra.run.dir={out}",
         cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
+        env={"PYTHONPATH": str(fake)},
     )
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()

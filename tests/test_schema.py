@@ -11,8 +11,8 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+from helpers import composed
 from omegaconf import OmegaConf
-from pijax.experiments.repro import configs
 from pijax.runner import schema
 from pijax.runner import trajopt as trajopt_runner
 from pijax.runner.run import CONFIGS
@@ -52,19 +52,19 @@ def test_algorithm_files_restate_only_deviations(algo):
         if key in node:
             assert value != node[key], f"{algo}.yaml restates {key}={value!r}"
     # composed on a task without a tuned file for this algorithm
-    composed = configs.composed(["task=unicycle", f"algo={algo}"])["algo"]
-    assert composed["name"] == algo
+    cfg = composed(["task=unicycle", f"algo={algo}"])["algo"]
+    assert cfg["name"] == algo
     for key, default in node.items():
-        assert composed[key] == own.get(key, default), key
-    assert set(composed) == {"name"} | set(node) | set(own)
-    assert set(lib) <= set(composed)
+        assert cfg[key] == own.get(key, default), key
+    assert set(cfg) == {"name"} | set(node) | set(own)
+    assert set(lib) <= set(cfg)
 
 
 def test_the_runner_forwards_the_solver_defaults_unchanged():
     from pijax.trajopt import SolverConfig, solver_params
 
     for algo in ("ilqr", "ilqg", "ddp", "sddp"):
-        cfg = configs.composed(["task=unicycle", f"algo={algo}"])["algo"]
+        cfg = composed(["task=unicycle", f"algo={algo}"])["algo"]
         config, params = trajopt_runner.settings(cfg)
         assert config == SolverConfig(variant=algo)
         ref = solver_params()
@@ -78,7 +78,7 @@ def test_the_runner_forwards_pi_control_and_mppi_deviations_only():
     from pijax import mppi
     from pijax import pi_control as pc
 
-    cfg = configs.composed(["task=unicycle", "algo=pi_control"])["algo"]
+    cfg = composed(["task=unicycle", "algo=pi_control"])["algo"]
     config, params, iterations = runner.settings(cfg)
     own = _file_keys("pi_control")
     assert config == dataclasses.replace(
@@ -97,7 +97,7 @@ def test_the_runner_forwards_pi_control_and_mppi_deviations_only():
     for a, b in zip(params, pc.pi_control_params(0.5), strict=True):
         assert float(a) == float(b)
 
-    cfg = configs.composed(["task=unicycle", "algo=mppi"])["algo"]
+    cfg = composed(["task=unicycle", "algo=mppi"])["algo"]
     config, params, horizon, steps = runner.mppi_settings(cfg)
     own = _file_keys("mppi")
     assert config == mppi.MPPIConfig(knot_spacing=own["knot_spacing"])

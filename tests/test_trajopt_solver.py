@@ -795,7 +795,7 @@ def test_stepwise_expansion_pass_equals_the_pass_on_stored_derivatives():
 
 
 def test_model_based_algorithms_default_to_float64():
-    from pijax.experiments.repro.configs import composed
+    from helpers import composed
     from pijax.runner.trajopt import float64
 
     for name in ("ilqr", "ilqg", "ddp", "sddp"):
