@@ -11,6 +11,9 @@ pytest puts ``tests/`` on ``sys.path`` (no ``__init__.py`` here, the default
 - :func:`run_python`: ``python -c <code>`` the same way.
 - :func:`composed`, :func:`load`: the resolved ``pijax-run`` config as plain
   dicts, through the studies' kit (:mod:`pijax.experiments.kit.configs`).
+- :func:`lq_problem`, :func:`riccati`, :data:`ONE_D`: the linear-quadratic
+  problem of the path-integral tests (``test_pi_control``, ``test_mppi``) and
+  its exact discrete Riccati plan.
 """
 
 from __future__ import annotations
@@ -20,19 +23,29 @@ import pathlib
 import subprocess
 import sys
 
+import jax.numpy as jnp
+import numpy as np
 from pijax.experiments.kit.configs import composed, load
+
+from pijax.trajopt.problem import Problem
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
 CLI = ("-m", "pijax.runner.run")
+LQ_DT, LQ_T = 0.02, 50  # the LQ problem's step and horizon unless given
 
 __all__ = [
     "CLI",
+    "LQ_DT",
+    "LQ_T",
+    "ONE_D",
     "CONFIGS",
     "ROOT",
     "cli_env",
     "composed",
     "load",
+    "lq_problem",
+    "riccati",
     "run_cli",
     "run_python",
 ]
@@ -89,3 +102,46 @@ def run_python(
 ) -> subprocess.CompletedProcess:
     """``python -c <code> <argv>`` in folder ``cwd`` (see :func:`run_cli`)."""
     return _run(["-c", code, *argv], cwd, timeout, env, unset, None)
+
+
+ONE_D = dict(A=[[0.5]], G=[[1.0]], Q=[[1.0]], R=[[1.0]], Qf=[[1.0]])
+
+
+def lq_problem(A, G, Q, R, Qf, noise=None, bounds=None, horizon=LQ_T, dt=LQ_DT):
+    """``dx/dt = A x + G u``, cost rate ``(x^T Q x + u^T R u) / 2``, terminal
+    cost ``x^T Qf x / 2`` (``bounds``: ``(lower, upper)`` of the controls)."""
+    A, G, Q, R, Qf = (jnp.asarray(v, float) for v in (A, G, Q, R, Qf))
+    lower, upper = (None, None) if bounds is None else bounds
+    return Problem(
+        dynamics=lambda x, u, t, p: A @ x + G @ u,
+        cost=lambda x, u, t, p: 0.5 * x @ Q @ x + 0.5 * u @ R @ u,
+        terminal_cost=lambda x, p: 0.5 * x @ Qf @ x,
+        n_state=A.shape[0],
+        n_control=G.shape[1],
+        horizon=horizon,
+        dt=dt,
+        noise=noise,
+        lower=lower,
+        upper=upper,
+    )
+
+
+def riccati(A, G, Q, R, Qf, x0, R_drift=None, horizon=LQ_T, dt=LQ_DT):
+    """Discrete Riccati over the plan: ``(U*: [T, m], X*: [T+1, n], K, P)``.
+
+    ``R_drift`` replaces ``R`` as the cost of the drift (risk sensitivity)."""
+    A, G, Q, R, Qf = (np.asarray(v, float) for v in (A, G, Q, R, Qf))
+    Rd = R if R_drift is None else np.asarray(R_drift, float)
+    F, B = np.eye(A.shape[0]) + A * dt, G * dt
+    P, Ks, Ps = Qf, [], [Qf]
+    for _ in range(horizon):
+        K = np.linalg.pinv(Rd * dt + B.T @ P @ B) @ B.T @ P @ F
+        P = Q * dt + F.T @ P @ (F - B @ K)
+        Ks.append(K)
+        Ps.append(P)
+    Ks, Ps = Ks[::-1], Ps[::-1]
+    X, U = [np.asarray(x0, float)], []
+    for K in Ks:
+        U.append(-K @ X[-1])
+        X.append(F @ X[-1] + B @ U[-1])
+    return np.array(U), np.array(X), Ks, Ps

@@ -6,9 +6,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import ONE_D, lq_problem, riccati
 
 from pijax import mppi
-from tests.test_pi_control import ONE_D, lq_problem, riccati
 
 H, DT = 20, 0.05
 

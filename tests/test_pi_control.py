@@ -13,51 +13,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import LQ_DT, LQ_T, ONE_D, lq_problem, riccati
 
 from pijax import pi_control as pc
 from pijax.trajopt.problem import Problem
 
-DT, T = 0.02, 50
+DT, T = LQ_DT, LQ_T
 T_SHORT, DT_SHORT = 10, 0.1  # the plan tests' horizon (1 s)
 LAM1, LAM2, ITS = 0.02, 0.05, 5  # lambda (1-D, 2-D), iterations (of at most 20)
-
-
-def lq_problem(A, G, Q, R, Qf, noise=None, bounds=None, horizon=T, dt=DT):
-    A, G, Q, R, Qf = (jnp.asarray(v, float) for v in (A, G, Q, R, Qf))
-    lower, upper = (None, None) if bounds is None else bounds
-    return Problem(
-        dynamics=lambda x, u, t, p: A @ x + G @ u,
-        cost=lambda x, u, t, p: 0.5 * x @ Q @ x + 0.5 * u @ R @ u,
-        terminal_cost=lambda x, p: 0.5 * x @ Qf @ x,
-        n_state=A.shape[0],
-        n_control=G.shape[1],
-        horizon=horizon,
-        dt=dt,
-        noise=noise,
-        lower=lower,
-        upper=upper,
-    )
-
-
-def riccati(A, G, Q, R, Qf, x0, R_drift=None, horizon=T, dt=DT):
-    """Discrete Riccati over the plan: ``(U*: [T, m], X*: [T+1, n], K, P)``.
-
-    ``R_drift`` replaces ``R`` as the cost of the drift (risk sensitivity)."""
-    A, G, Q, R, Qf = (np.asarray(v, float) for v in (A, G, Q, R, Qf))
-    Rd = R if R_drift is None else np.asarray(R_drift, float)
-    F, B = np.eye(A.shape[0]) + A * dt, G * dt
-    P, Ks, Ps = Qf, [], [Qf]
-    for _ in range(horizon):
-        K = np.linalg.pinv(Rd * dt + B.T @ P @ B) @ B.T @ P @ F
-        P = Q * dt + F.T @ P @ (F - B @ K)
-        Ks.append(K)
-        Ps.append(P)
-    Ks, Ps = Ks[::-1], Ps[::-1]
-    X, U = [np.asarray(x0, float)], []
-    for K in Ks:
-        U.append(-K @ X[-1])
-        X.append(F @ X[-1] + B @ U[-1])
-    return np.array(U), np.array(X), Ks, Ps
 
 
 @functools.cache
@@ -75,7 +38,6 @@ def _plan(problem, K, mode, iterations, plan_weights="path", risk=False, cov="fi
     return jax.jit(lambda k, x0, p: ctl.solve(k, x0, zeros, p, iterations))
 
 
-ONE_D = dict(A=[[0.5]], G=[[1.0]], Q=[[1.0]], R=[[1.0]], Qf=[[1.0]])
 # 2-D, partitioned state: x = (position, velocity); two controls act on the
 # velocity only (G^(c) = [1, 1] is not square), R = diag(1, 2).
 TWO_D = dict(
