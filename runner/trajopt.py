@@ -259,7 +259,8 @@ def run(cfg, out_dir) -> dict:
     # devices). Only for the tasks of envs, whose code and models the digest
     # covers; a task registered from elsewhere is keyed by its lowered program
     key = None
-    if envs.get_task_entry(task_cfg["name"]).make.__module__.startswith("pijax.envs."):
+    module = envs.get_task_entry(task_cfg["name"]).make.__module__
+    if module == envs.__name__ or module.startswith(envs.__name__ + "."):
         key = {"config": plain, "resolved": str(resolved), "source": _source_digest()}
     res, compile_s, wall_s, phases = compiled_and_timed(solver, *args, key=key)
 
