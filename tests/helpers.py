@@ -36,10 +36,10 @@ LQ_DT, LQ_T = 0.02, 50  # the LQ problem's step and horizon unless given
 
 __all__ = [
     "CLI",
+    "CONFIGS",
     "LQ_DT",
     "LQ_T",
     "ONE_D",
-    "CONFIGS",
     "ROOT",
     "cli_env",
     "composed",

@@ -46,7 +46,6 @@ def _refused(*args) -> str:
 
 def _finished(folder: pathlib.Path, cfg_overrides=()) -> dict:
     """A folder holding a finished run's metrics.json of the config TINY (+)."""
-
     folder.mkdir(parents=True, exist_ok=True)
     cfg = composed([*TINY, *cfg_overrides])
     (folder / "metrics.json").write_text(json.dumps({"config": cfg}))
