@@ -3,7 +3,7 @@
 pytest puts ``tests/`` on ``sys.path`` (no ``__init__.py`` here, the default
 ``prepend`` import mode), so a test file imports this module as ``helpers``.
 
-- :data:`ROOT`: the repository root.
+- :data:`ROOT`: the repository root; :data:`CONFIGS`: its ``configs/``.
 - :func:`cli_env`: the environment of a child process (the parent's, with the
   repository on ``PYTHONPATH`` for a source tree that was not installed).
 - :func:`run_cli`: ``python -m pijax.runner.run <args>`` in a child process,
@@ -11,6 +11,9 @@ pytest puts ``tests/`` on ``sys.path`` (no ``__init__.py`` here, the default
 - :func:`run_python`: ``python -c <code>`` the same way.
 - :func:`composed`, :func:`load`: the resolved ``pijax-run`` config as plain
   dicts, through the studies' kit (:mod:`pijax.experiments.kit.configs`).
+- :func:`lq_problem`, :func:`riccati`, :data:`ONE_D`: the linear-quadratic
+  problem of the path-integral tests (``test_pi_control``, ``test_mppi``) and
+  its exact discrete Riccati plan.
 """
 
 from __future__ import annotations
@@ -20,27 +23,50 @@ import pathlib
 import subprocess
 import sys
 
+import jax.numpy as jnp
+import numpy as np
 from pijax.experiments.kit.configs import composed, load
 
+from pijax.trajopt.problem import Problem
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "configs"
 CLI = ("-m", "pijax.runner.run")
+LQ_DT, LQ_T = 0.02, 50  # the LQ problem's step and horizon unless given
 
-__all__ = ["CLI", "ROOT", "cli_env", "composed", "load", "run_cli", "run_python"]
+__all__ = [
+    "CLI",
+    "CONFIGS",
+    "LQ_DT",
+    "LQ_T",
+    "ONE_D",
+    "ROOT",
+    "cli_env",
+    "composed",
+    "load",
+    "lq_problem",
+    "riccati",
+    "run_cli",
+    "run_python",
+]
 
 
-def cli_env(**extra: str) -> dict[str, str]:
-    """``os.environ`` with ``PYTHONPATH`` led by :data:`ROOT`, plus ``extra``."""
-    path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)
-    return dict(os.environ, PYTHONPATH=path, **extra)
+def cli_env(unset=(), **extra: str) -> dict[str, str]:
+    """``os.environ`` less the names in ``unset``, with ``PYTHONPATH`` led by
+    :data:`ROOT`, plus ``extra`` (a ``PYTHONPATH`` in it goes before ROOT)."""
+    first = extra.pop("PYTHONPATH", None)
+    parts = (first, str(ROOT), os.environ.get("PYTHONPATH"))
+    base = {k: v for k, v in os.environ.items() if k not in unset}
+    return dict(base, PYTHONPATH=os.pathsep.join(p for p in parts if p), **extra)
 
 
-def _run(argv, cwd, timeout, env, umask):
+def _run(argv, cwd, timeout, env, unset, umask):
     old = os.umask(umask) if umask is not None else None  # the child inherits it
     try:
         return subprocess.run(
             [sys.executable, *argv],
             cwd=cwd,
-            env=cli_env(**(env or {})),
+            env=cli_env(unset, **(env or {})),
             capture_output=True,
             text=True,
             timeout=timeout,
@@ -51,7 +77,12 @@ def _run(argv, cwd, timeout, env, umask):
 
 
 def run_cli(
-    *args: str, cwd, timeout: float = 300, env=None, umask: int | None = None
+    *args: str,
+    cwd,
+    timeout: float = 300,
+    env=None,
+    unset=(),
+    umask: int | None = None,
 ) -> subprocess.CompletedProcess:
     """``pijax-run <args>`` (as ``python -m pijax.runner.run``) in folder ``cwd``.
 
@@ -60,13 +91,57 @@ def run_cli(
         cwd: the working folder (Hydra's ``outputs/`` go there).
         timeout: seconds before ``subprocess.TimeoutExpired``.
         env: variables added to :func:`cli_env`.
+        unset: names of the parent's variables the child does not get.
         umask: the child's umask (``None``: the parent's).
     """
-    return _run([*CLI, *args], cwd, timeout, env, umask)
+    return _run([*CLI, *args], cwd, timeout, env, unset, umask)
 
 
 def run_python(
-    code: str, cwd=ROOT, timeout: float = 300, env=None
+    code: str, *argv: str, cwd=ROOT, timeout: float = 300, env=None, unset=()
 ) -> subprocess.CompletedProcess:
-    """``python -c <code>`` in folder ``cwd`` (see :func:`run_cli`)."""
-    return _run(["-c", code], cwd, timeout, env, None)
+    """``python -c <code> <argv>`` in folder ``cwd`` (see :func:`run_cli`)."""
+    return _run(["-c", code, *argv], cwd, timeout, env, unset, None)
+
+
+ONE_D = dict(A=[[0.5]], G=[[1.0]], Q=[[1.0]], R=[[1.0]], Qf=[[1.0]])
+
+
+def lq_problem(A, G, Q, R, Qf, noise=None, bounds=None, horizon=LQ_T, dt=LQ_DT):
+    """``dx/dt = A x + G u``, cost rate ``(x^T Q x + u^T R u) / 2``, terminal
+    cost ``x^T Qf x / 2`` (``bounds``: ``(lower, upper)`` of the controls)."""
+    A, G, Q, R, Qf = (jnp.asarray(v, float) for v in (A, G, Q, R, Qf))
+    lower, upper = (None, None) if bounds is None else bounds
+    return Problem(
+        dynamics=lambda x, u, t, p: A @ x + G @ u,
+        cost=lambda x, u, t, p: 0.5 * x @ Q @ x + 0.5 * u @ R @ u,
+        terminal_cost=lambda x, p: 0.5 * x @ Qf @ x,
+        n_state=A.shape[0],
+        n_control=G.shape[1],
+        horizon=horizon,
+        dt=dt,
+        noise=noise,
+        lower=lower,
+        upper=upper,
+    )
+
+
+def riccati(A, G, Q, R, Qf, x0, R_drift=None, horizon=LQ_T, dt=LQ_DT):
+    """Discrete Riccati over the plan: ``(U*: [T, m], X*: [T+1, n], K, P)``.
+
+    ``R_drift`` replaces ``R`` as the cost of the drift (risk sensitivity)."""
+    A, G, Q, R, Qf = (np.asarray(v, float) for v in (A, G, Q, R, Qf))
+    Rd = R if R_drift is None else np.asarray(R_drift, float)
+    F, B = np.eye(A.shape[0]) + A * dt, G * dt
+    P, Ks, Ps = Qf, [], [Qf]
+    for _ in range(horizon):
+        K = np.linalg.pinv(Rd * dt + B.T @ P @ B) @ B.T @ P @ F
+        P = Q * dt + F.T @ P @ (F - B @ K)
+        Ks.append(K)
+        Ps.append(P)
+    Ks, Ps = Ks[::-1], Ps[::-1]
+    X, U = [np.asarray(x0, float)], []
+    for K in Ks:
+        U.append(-K @ X[-1])
+        X.append(F @ X[-1] + B @ U[-1])
+    return np.array(U), np.array(X), Ks, Ps

@@ -6,9 +6,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import ONE_D, lq_problem, riccati
 
 from pijax import mppi
-from tests.test_pi_control import ONE_D, lq_problem, riccati
 
 H, DT = 20, 0.05
 
@@ -89,10 +89,10 @@ def test_bad_settings_are_refused():
 
 @pytest.mark.slow
 def test_runner_runs_mppi_closed_loop_on_the_pendulum(tmp_path):
-    from pijax.experiments.repro import configs
+    from helpers import composed
     from pijax.runner import pi_control as runner
 
-    cfg = configs.composed(
+    cfg = composed(
         [
             "task=pendulum",
             "algo=mppi",
