@@ -2,19 +2,14 @@
 numbers of one device and of separate runs."""
 
 import json
-import os
-import pathlib
-import subprocess
-import sys
 import textwrap
 
 import numpy as np
 import pytest
+from helpers import run_python
 from pijax.envs import kinematic
 
 from pijax import engine, pi2
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 # Run in a fresh process: the device count is fixed when JAX starts, and this
 # test process has started it with one CPU device.
@@ -58,14 +53,7 @@ TWO_DEVICES = textwrap.dedent(
 def test_two_devices_give_the_numbers_of_one():
     flags = "--xla_force_host_platform_device_count=2"
     flags += " --xla_cpu_use_fusion_emitters=false"  # pijax's default flag
-    env = dict(os.environ, XLA_FLAGS=flags, PYTHONPATH=str(ROOT))
-    r = subprocess.run(
-        [sys.executable, "-c", TWO_DEVICES],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    r = run_python(TWO_DEVICES, timeout=300, env={"XLA_FLAGS": flags})
     assert r.returncode == 0, r.stderr
     line = [s for s in r.stdout.splitlines() if s.startswith("RESULT")][-1]
     out = json.loads(line[len("RESULT") :])

@@ -15,20 +15,17 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import os
 import pathlib
-import subprocess
-import sys
 
 import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
+from helpers import ROOT, run_cli
 
 from pijax import mjcf, trajopt
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 ARM = ROOT / "envs" / "assets" / "arm2.xml"
 
 
@@ -320,12 +317,9 @@ def test_cli_refusals_are_one_line_exit_2_and_write_nothing(tmp_path, capsys):
 
 
 def _cli(args, out: pathlib.Path):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    r = subprocess.run(
-        [sys.executable, "-m", "pijax.runner.run", *args, "progress=false",
-         f"hydra.run.dir={out}"],
-        cwd=out.parent, env=env, capture_output=True, text=True, timeout=1200,
-    )  # fmt: skip
+    r = run_cli(
+        *args, "progress=false", f"hydra.run.dir={out}", cwd=out.parent, timeout=1200
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     return json.loads((out / "metrics.json").read_text())
 

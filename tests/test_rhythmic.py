@@ -3,20 +3,16 @@ demonstration, returns to the limit cycle from a perturbed start, and the
 rhythmic task runs from the CLI."""
 
 import json
-import os
-import pathlib
-import subprocess
-import sys
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import run_cli
 
 from pijax import dmp, envs, rhythmic
 from pijax.task import control_cost, noiseless_cost
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 _fit = jax.jit(rhythmic.fit, static_argnums=0)
 _rollout = jax.jit(dmp.rhythmic_rollout, static_argnums=0)
 
@@ -100,23 +96,15 @@ def test_task_cost_is_acceleration_via_point_and_control():
 @pytest.mark.slow
 def test_runner_learns_the_rhythmic_task(tmp_path):
     out = tmp_path / "run"
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pijax.runner.run",
-            "task=rhythmic_viapoint",
-            "algo=pi2",
-            "runs=2",
-            "updates=10",
-            "checkpoint_every=10",
-            "progress=false",
-            f"hydra.run.dir={out}",
-        ],
+    r = run_cli(
+        "task=rhythmic_viapoint",
+        "algo=pi2",
+        "runs=2",
+        "updates=10",
+        "checkpoint_every=10",
+        "progress=false",
+        f"hydra.run.dir={out}",
         cwd=tmp_path,
-        env=dict(os.environ, PYTHONPATH=str(ROOT)),
-        capture_output=True,
-        text=True,
         timeout=300,
     )
     assert r.returncode == 0, r.stderr

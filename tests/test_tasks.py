@@ -1,18 +1,16 @@
 """Kinematic tasks (thesis 6.4) and the README's library example."""
 
-import pathlib
 import re
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import ROOT
 from pijax.envs import kinematic
 
 from pijax import dmp, envs
 from pijax.task import noiseless_cost
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.parametrize("dof", [1, 2, 10, 50])
