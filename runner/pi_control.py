@@ -77,8 +77,7 @@ class _Result(NamedTuple):
 def run(cfg, out_dir) -> dict:
     """Optimise the configured task with path-integral control; write results."""
     from pijax.envs import metrics as task_metrics
-    from pijax.runner.io import with_provenance, write_json, write_npz
-    from pijax.runner.trajopt import _plain, plot_cost, plot_trajectories, timed
+    from pijax.runner.trajopt import _plain, timed, write_solution
 
     from pijax import envs
     from pijax.trajopt.problem import rollout, trajectory_cost
@@ -95,6 +94,7 @@ def run(cfg, out_dir) -> dict:
     solve = jax.jit(ctl.solve, static_argnums=4)
     (state, info), compile_s, wall_s = timed(solve, key, x0, U0, params, iterations)
     X = np.asarray(rollout(task.problem, x0, state.U, task.params))
+    solution = _Result(X, np.asarray(state.U))
     # the deterministic cost of the initial controls, then after each iteration
     initial = float(
         trajectory_cost(
@@ -118,17 +118,11 @@ def run(cfg, out_dir) -> dict:
         "effective_sample_size": np.asarray(info.ess).tolist(),
         "temperature": np.asarray(info.temperature).tolist(),
         "cost_history": np.asarray(info.cost).tolist(),
-        "task_metrics": task_metrics.for_solution(
-            task, _Result(X, np.asarray(state.U)), float(info.cost[-1])
-        ),
+        "task_metrics": task_metrics.for_solution(task, solution, float(info.cost[-1])),
         "config": plain,
     }
-    write_npz(out_dir / "result.npz", X=X, U=np.asarray(state.U))
-    plot_trajectories(
-        out_dir / "trajectories.png", task, _Result(X, np.asarray(state.U))
-    )
-    plot_cost(out_dir / "cost.png", history, f"{task_cfg['name']} / pi_control")
-    write_json(out_dir / "metrics.json", with_provenance(metrics))
+    title = f"{task_cfg['name']} / pi_control"
+    write_solution(out_dir, task, solution, metrics, history, title)
     log.info(
         "%s / pi_control: cost %.6g after %d iterations x %d samples (%.2f s)",
         metrics["task"],
@@ -178,8 +172,7 @@ def run_mppi(cfg, out_dir) -> dict:
     """Closed-loop MPPI on the configured task (the task's horizon of control
     steps unless ``algo.steps``); the cost is the task's cost of the executed
     trajectory."""
-    from pijax.runner.io import with_provenance, write_json, write_npz
-    from pijax.runner.trajopt import _plain, plot_trajectories, timed
+    from pijax.runner.trajopt import _plain, timed, write_solution
 
     from pijax import envs
     from pijax.trajopt.problem import rollout, trajectory_cost
@@ -232,9 +225,7 @@ def run_mppi(cfg, out_dir) -> dict:
         },
         "config": plain,
     }
-    write_npz(out_dir / "result.npz", X=X, U=U)
-    plot_trajectories(out_dir / "trajectories.png", task, _Result(X, U))
-    write_json(out_dir / "metrics.json", with_provenance(metrics))
+    write_solution(out_dir, task, _Result(X, U), metrics)
     log.info(
         "%s / mppi: closed-loop cost %.6g over %d steps x %d samples (%.2f s)",
         metrics["task"],

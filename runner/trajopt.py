@@ -222,6 +222,22 @@ def plot_cost(path, history, title: str) -> None:
     save_figure(fig, path)
 
 
+def write_solution(out_dir, task, res, metrics, history=None, title="", **arrays):
+    """A model-based run's files: ``result.npz`` (``res.X``, ``res.U`` and
+    ``arrays``), ``trajectories.png``, ``cost.png`` (when ``history`` is
+    given, titled ``title``) and ``metrics.json`` with provenance, last."""
+    from pijax.runner.io import with_provenance, write_json, write_npz
+
+    out_dir = pathlib.Path(out_dir)
+    write_npz(
+        out_dir / "result.npz", X=np.asarray(res.X), U=np.asarray(res.U), **arrays
+    )
+    plot_trajectories(out_dir / "trajectories.png", task, res)
+    if history is not None:
+        plot_cost(out_dir / "cost.png", history, title)
+    write_json(out_dir / "metrics.json", with_provenance(metrics))
+
+
 def run(cfg, out_dir) -> dict:
     """Solve the configured task once; write metrics and plots to ``out_dir``.
 
@@ -234,7 +250,6 @@ def run(cfg, out_dir) -> dict:
         The metrics dict written to ``metrics.json``.
     """
     from pijax.envs import metrics as task_metrics
-    from pijax.runner.io import with_provenance, write_json, write_npz
 
     from pijax import envs
     from pijax.trajopt import STATUS_NAMES
@@ -267,7 +282,6 @@ def run(cfg, out_dir) -> dict:
     iterations = int(res.iterations)
     history = np.asarray(res.cost_history)[: iterations + 1]
     status = int(res.status)
-    X = np.asarray(res.X)
     metrics = {
         "task": task_cfg["name"],
         "algo": algo_cfg["name"],
@@ -291,10 +305,8 @@ def run(cfg, out_dir) -> dict:
         "task_metrics": task_metrics.for_solution(task, res, float(res.cost)),
         "config": plain,
     }
-    write_npz(out_dir / "result.npz", X=X, U=np.asarray(res.U), k=res.k, K=res.K)
-    plot_trajectories(out_dir / "trajectories.png", task, res)
-    plot_cost(out_dir / "cost.png", history, f"{task_cfg['name']} / {algo_cfg['name']}")
-    write_json(out_dir / "metrics.json", with_provenance(metrics))
+    title = f"{task_cfg['name']} / {algo_cfg['name']}"
+    write_solution(out_dir, task, res, metrics, history, title, k=res.k, K=res.K)
     log.info(
         "%s / %s: cost %.6g after %d iterations (%s, %.3f s) -> %s",
         metrics["task"],
