@@ -8,6 +8,7 @@ the effective sample size per iteration (``effective_sample_size``).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import pathlib
 from typing import NamedTuple
@@ -15,8 +16,13 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
+from pijax.envs import metrics as task_metrics
+from pijax.runner.trajopt import _plain, timed, write_solution
 
 import pijax  # noqa: F401  (XLA flags before any JAX computation)
+from pijax import envs, mppi
+from pijax import pi_control as pc
+from pijax.trajopt.problem import rollout, trajectory_cost
 
 log = logging.getLogger("pijax")
 
@@ -39,8 +45,6 @@ def settings(cfg: dict):
 
     Keys left out (or null) take the library's defaults; ``gamma: null`` is
     risk neutral (infinite gamma)."""
-    from pijax import pi_control as pc
-
     config = pc.PIControlConfig(
         **_given(cfg, ("samples", *_PC_CONFIG), {"samples": "n_samples"})
     )
@@ -58,8 +62,6 @@ def settings(cfg: dict):
 
 def build(cfg: dict, task):
     """``(controller, params)``; checks the risk condition (eq. 4.58) before work."""
-    from pijax import pi_control as pc
-
     problem = getattr(task, "problem", None)
     if problem is None:
         raise ValueError("pi_control needs a trajopt task (a Problem with dynamics)")
@@ -76,12 +78,6 @@ class _Result(NamedTuple):
 
 def run(cfg, out_dir) -> dict:
     """Optimise the configured task with path-integral control; write results."""
-    from pijax.envs import metrics as task_metrics
-    from pijax.runner.trajopt import _plain, timed, write_solution
-
-    from pijax import envs
-    from pijax.trajopt.problem import rollout, trajectory_cost
-
     plain = _plain(cfg)
     out_dir = pathlib.Path(out_dir)
     task_cfg, algo_cfg = dict(plain["task"]), dict(plain["algo"])
@@ -137,8 +133,6 @@ def run(cfg, out_dir) -> dict:
 def mppi_settings(cfg: dict):
     """Validate an ``algo=mppi`` config: ``(MPPIConfig, MPPIParams, horizon,
     steps)`` (``steps``: closed-loop steps, None for the task's horizon)."""
-    from pijax import mppi
-
     keys = ("samples", "iterations", "smoothing", "knot_spacing")
     config = mppi.MPPIConfig(**_given(cfg, keys, {"samples": "n_samples"}))
     params = mppi.mppi_params(cfg["noise"], **_given(cfg, ("lam", "ess", "h")))
@@ -151,10 +145,6 @@ def mppi_settings(cfg: dict):
 
 def build_mppi(cfg: dict, task):
     """``(MPPI, params)`` planning over ``algo.horizon`` steps of ``task``."""
-    import dataclasses
-
-    from pijax import mppi
-
     problem = getattr(task, "problem", None)
     if problem is None:
         raise ValueError("mppi needs a trajopt task (a Problem with dynamics)")
@@ -172,11 +162,6 @@ def run_mppi(cfg, out_dir) -> dict:
     """Closed-loop MPPI on the configured task (the task's horizon of control
     steps unless ``algo.steps``); the cost is the task's cost of the executed
     trajectory."""
-    from pijax.runner.trajopt import _plain, timed, write_solution
-
-    from pijax import envs
-    from pijax.trajopt.problem import rollout, trajectory_cost
-
     plain = _plain(cfg)
     out_dir = pathlib.Path(out_dir)
     task_cfg, algo_cfg = dict(plain["task"]), dict(plain["algo"])
@@ -193,8 +178,6 @@ def run_mppi(cfg, out_dir) -> dict:
     X, U = np.asarray(res.X), np.asarray(res.U)
     full = task.problem
     if n_steps != full.horizon:
-        import dataclasses
-
         full = dataclasses.replace(full, horizon=n_steps)
     cost = float(trajectory_cost(full, res.X, res.U, task.params))
     idle = jnp.zeros((n_steps, full.n_control), dtype)  # doing nothing, for comparison

@@ -170,10 +170,8 @@ MEMORY_FRACTION = 0.5
 def _progress(total: int, enabled: bool):
     if not enabled:
         return None
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover
-        return None
+    from tqdm import tqdm  # lazy: only when a bar is shown (progress=true)
+
     return tqdm(total=total, desc="updates", unit="upd", file=sys.stderr, leave=False)
 
 

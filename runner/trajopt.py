@@ -17,9 +17,14 @@ import time
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
+from pijax.envs import metrics as task_metrics
+from pijax.runner.io import with_provenance, write_json, write_npz
 
 import pijax  # noqa: F401  (sets XLA_FLAGS before any JAX computation)
 import pijax._xla  # noqa: F401
+from pijax import envs, runner
+from pijax.trajopt import STATUS_NAMES, SolverConfig, make_solver, solver_params
+from pijax.trajopt.solver import SHOOTING_VARIANTS
 
 log = logging.getLogger("pijax")
 
@@ -68,8 +73,6 @@ def _check_init_states(cfg: dict) -> None:
         raise ValueError(
             f"algo.init_states must be one of {', '.join(INIT_STATES)} (got {choice!r})"
         )
-    from pijax.trajopt.solver import SHOOTING_VARIANTS
-
     if cfg["name"] not in SHOOTING_VARIANTS:
         raise ValueError(f"algo.init_states is a setting of algo=fddp only "
                          f"(algo={cfg['name']})")  # fmt: skip
@@ -135,8 +138,6 @@ def timed(fn, *args):
 
 
 def _source_digest() -> str:
-    from pijax import envs, runner
-
     return pijax._xla.source_digest(pijax, envs, runner)
 
 
@@ -151,8 +152,6 @@ def settings(cfg: dict):
     Raises:
         ValueError: one line naming the bad key and its valid range.
     """
-    from pijax.trajopt import SolverConfig, solver_params
-
     _check_init_states(cfg)
     static = {k: cfg[k] for k in _STATIC if cfg.get(k) is not None}
     config = SolverConfig(variant=cfg["name"], **static)
@@ -162,8 +161,6 @@ def settings(cfg: dict):
 
 def build(cfg: dict, task):
     """``(jitted solver, SolverParams)`` for a trajopt ``task``."""
-    from pijax.trajopt import make_solver
-
     problem = getattr(task, "problem", None)
     if problem is None:
         raise ValueError(f"algorithm {cfg['name']!r} needs a trajopt task")
@@ -178,6 +175,7 @@ def build(cfg: dict, task):
 
 
 def _plain(cfg) -> dict:
+    # lazy: omegaconf (0.17 s) only for a DictConfig (studies pass dicts)
     from omegaconf import DictConfig, OmegaConf
 
     if isinstance(cfg, DictConfig):
@@ -188,6 +186,7 @@ def _plain(cfg) -> dict:
 
 
 def plot_trajectories(path, task, res) -> None:
+    # lazy: plt imports matplotlib (0.3 s), only when a figure is drawn
     from pijax.runner.plots import plt, save_figure
 
     X, U = np.asarray(res.X), np.asarray(res.U)
@@ -211,6 +210,7 @@ def plot_trajectories(path, task, res) -> None:
 
 
 def plot_cost(path, history, title: str) -> None:
+    # lazy: plt imports matplotlib (0.3 s), only when a figure is drawn
     from pijax.runner.plots import plt, save_figure
 
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -226,8 +226,6 @@ def write_solution(out_dir, task, res, metrics, history=None, title="", **arrays
     """A model-based run's files: ``result.npz`` (``res.X``, ``res.U`` and
     ``arrays``), ``trajectories.png``, ``cost.png`` (when ``history`` is
     given, titled ``title``) and ``metrics.json`` with provenance, last."""
-    from pijax.runner.io import with_provenance, write_json, write_npz
-
     out_dir = pathlib.Path(out_dir)
     write_npz(
         out_dir / "result.npz", X=np.asarray(res.X), U=np.asarray(res.U), **arrays
@@ -249,11 +247,6 @@ def run(cfg, out_dir) -> dict:
     Returns:
         The metrics dict written to ``metrics.json``.
     """
-    from pijax.envs import metrics as task_metrics
-
-    from pijax import envs
-    from pijax.trajopt import STATUS_NAMES
-
     plain = _plain(cfg)
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

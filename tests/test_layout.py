@@ -22,8 +22,9 @@ module it loads, and check:
   ``configs`` or ``runner`` (they are not installed as top-level names);
 - no submodule imports a name defined in its own package's ``__init__``
   (the arrow back up: the ``__init__`` imports the submodules);
-- every function-local import in ``pijax.envs`` and ``pijax.experiments``
-  says why it is not at the top of the file (``# lazy: <reason>``);
+- every function-local import in ``pijax.envs``, ``pijax.runner`` and
+  ``pijax.experiments`` says why it is not at the top of the file
+  (``# lazy: <reason>``);
 - pyproject's package list names every package folder.
 """
 
@@ -42,9 +43,9 @@ BARE = ("envs", "experiments", "configs", "runner")
 HYDRA = ("hydra", "omegaconf", "hydra_zen")
 # Folders scanned for bare imports besides the packages themselves.
 OTHER_FOLDERS = ("tests", "benchmarks", "docs")
-# App files whose function-local imports belong to other work (issue 32's
-# runner split): the `# lazy:` rule covers the library's tasks and the studies.
-LAZY_RULE_PREFIXES = ("pijax.envs", "pijax.experiments")
+# Where every function-local import says why (`# lazy: <reason>`): the
+# library's tasks, the app and the studies.
+LAZY_RULE_PREFIXES = ("pijax.envs", "pijax.runner", "pijax.experiments")
 
 
 def _modules() -> dict[str, pathlib.Path]:
@@ -388,9 +389,9 @@ def _function_local_imports(tree: ast.AST):
 
 
 def test_function_local_imports_say_why():
-    """A function-local import in the tasks or the studies avoids a heavy import
-    (MuJoCo / MJX / matplotlib / Hydra / brax at start) and says so with a
-    ``# lazy: <reason>`` comment on its line or the line above."""
+    """A function-local import in the tasks, the app or the studies avoids a
+    heavy import (MuJoCo / MJX / matplotlib / Hydra / brax at start) and says
+    so with a ``# lazy: <reason>`` comment on its line or the line above."""
     bad = []
     for m, tree in TREES.items():
         if not m.startswith(LAZY_RULE_PREFIXES):
