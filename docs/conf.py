@@ -85,6 +85,7 @@ API_MODULES = [
     "pijax.trajopt.problem",
     "pijax.trajopt.solver",
     "pijax.trajopt.fddp",
+    "pijax.trajopt.loop",
     "pijax.trajopt.backward",
     "pijax.trajopt.boxqp",
     "pijax.trajopt.linalg",

@@ -14,8 +14,8 @@ tests read every ``.py`` file with :mod:`ast` (nothing is imported: about
 module it loads, and check:
 
 - no circle among module-level imports (a strongly connected component of
-  more than one module), printed module by module, and no circle closed
-  through function-level imports beyond the pending ones listed here;
+  more than one module), printed module by module, and none closed through
+  function-level imports either;
 - the wing direction, module-level and function-level imports alike;
 - Hydra / OmegaConf imported only by the app and the studies;
 - no file in the repository imports the bare names ``envs``, ``experiments``,
@@ -206,22 +206,10 @@ def test_no_import_circles():
     assert not cycles, "\n".join(lines)
 
 
-# Circles that function-level imports close and that are still to be removed
-# (the solver's fddp <-> solver): listed so that a new one fails; a stale
-# entry fails.
-PENDING_LOCAL_CIRCLES = {
-    ("pijax.trajopt.fddp", "pijax.trajopt.solver"),
-}
-
-
 def test_no_circles_through_function_level_imports():
-    """A function-level import still closes a circle (it only defers it): none
-    beyond the pending ones, and none through the tasks or the studies."""
-    found = {tuple(c) for c in _cycles(_graph(local=True))}
-    new = sorted(found - PENDING_LOCAL_CIRCLES)
-    assert not new, "circles: " + "; ".join(" <-> ".join(c) for c in new)
-    stale = sorted(PENDING_LOCAL_CIRCLES - found)
-    assert not stale, f"fixed, remove from PENDING_LOCAL_CIRCLES: {stale}"
+    """A function-level import still closes a circle (it only defers it): none."""
+    found = _cycles(_graph(local=True))
+    assert not found, "circles: " + "; ".join(" <-> ".join(c) for c in found)
 
 
 # Which wings each wing may import (its own included).

@@ -10,6 +10,15 @@ from pijax.trajopt.backward import (
 )
 from pijax.trajopt.boxqp import BoxQPResult, box_qp
 from pijax.trajopt.derivatives import PROVIDERS, Expansion, Linearization, linearize
+from pijax.trajopt.loop import (
+    CONVERGED,
+    DIVERGED,
+    INFEASIBLE_BOX,
+    MAX_ITERATIONS,
+    STALLED,
+    STATUS_NAMES,
+    TrajOptResult,
+)
 from pijax.trajopt.mpc import MPCResult, make_mpc
 from pijax.trajopt.problem import (
     NativeModel,
@@ -20,19 +29,12 @@ from pijax.trajopt.problem import (
 )
 from pijax.trajopt.solver import (
     BOX_MODES,
-    CONVERGED,
     DEFAULT_TOLERANCES,
-    DIVERGED,
-    INFEASIBLE_BOX,
-    MAX_ITERATIONS,
     SHOOTING_VARIANTS,
-    STALLED,
-    STATUS_NAMES,
     VARIANTS,
     SolverConfig,
     SolverParams,
     SolverSteps,
-    TrajOptResult,
     forward_pass,
     make_batch_solver,
     make_solver,

@@ -62,6 +62,18 @@ import jax.numpy as jnp
 from pijax.trajopt.backward import backward_pass
 from pijax.trajopt.derivatives import Linearization, linearize
 from pijax.trajopt.linalg import mv
+from pijax.trajopt.loop import (
+    CONVERGED,
+    DIVERGED,
+    MAX_ITERATIONS,
+    STALLED,
+    kept,
+    mu_down,
+    mu_up,
+    projected_gradient,
+    result_of,
+    stop_rule,
+)
 from pijax.trajopt.problem import Problem, rollout, step, trajectory_cost
 
 # crocoddyl's th_acceptnegstep: while the gaps are open, a trial whose cost
@@ -126,8 +138,6 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
     backward pass at the final iterate in ``finish`` (for a certified
     solution the last iteration's numbers; the box-QP's warm start ``k`` is
     carried where it is used)."""
-    from pijax.trajopt import solver as S
-
     config = config.for_problem(problem)
     expansion = config.expansion
     eps = jnp.finfo(dtype).eps
@@ -173,7 +183,7 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
             history=history,
             it=jnp.zeros((), jnp.int32),
             done=bad0,
-            status=jnp.where(bad0, S.DIVERGED, S.MAX_ITERATIONS).astype(jnp.int32),
+            status=jnp.where(bad0, DIVERGED, MAX_ITERATIONS).astype(jnp.int32),
             expected=jnp.full((), jnp.inf, dtype),
             grad=jnp.full((), jnp.inf, dtype),
             rechecked=jnp.zeros((), bool),
@@ -206,7 +216,7 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
         fVf = jnp.einsum("ti,tij,tj->", f, bwd.Vxx, f)
         dg = -bwd.dV[0] - Vx_f
         dq = -2.0 * bwd.dV[1] + fVf
-        Qu = S._projected_gradient(bwd.Qu, s.U, lower, upper) if clip else bwd.Qu
+        Qu = projected_gradient(bwd.Qu, s.U, lower, upper) if clip else bwd.Qu
         grad = jnp.max(jnp.abs(Qu))
         expected_full = dg + 0.5 * dq  # = -(dV0 + dV1) when feasible
         certified = (
@@ -278,8 +288,8 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
         else:
             lin_next = jax.lax.cond(accept, lin_of, lambda X, U: s.lin, X, U)
         mu_pass = mu
-        mu_d, delta_d = S._mu_down(mu, delta, sp)
-        mu_u, delta_u = S._mu_up(mu, delta, sp)
+        mu_d, delta_d = mu_down(mu, delta, sp)
+        mu_u, delta_u = mu_up(mu, delta, sp)
         mu = jnp.where(accept, mu_d, jnp.where(failed | retry, mu_u, mu))
         delta = jnp.where(accept, delta_d, jnp.where(failed | retry, delta_u, delta))
         cost = jnp.where(accept, J_new, J_cur)
@@ -292,13 +302,13 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
         unresolvable = (
             failed & s.feasible & (expected_full <= 100 * eps * jnp.abs(J_cur))
         )
-        recheck, capped, stuck, mu, delta = S._stop_rule(
+        recheck, capped, stuck, mu, delta = stop_rule(
             failed, unresolvable, mu_pass, mu, delta, s.rechecked, sp
         )
         status = jnp.select(
             [certified, (~bwd.ok & ~retry) | (capped & ~any_finite), stuck],
-            [S.CONVERGED, S.DIVERGED, S.STALLED],
-            S.MAX_ITERATIONS,
+            [CONVERGED, DIVERGED, STALLED],
+            MAX_ITERATIONS,
         ).astype(jnp.int32)
         done = (~can_step & ~retry) | stuck
         new_bwd = live & bwd.ok
@@ -313,7 +323,7 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
             history=history,
             it=it,
             done=s.done | done,
-            **S._kept(
+            **kept(
                 s,
                 feasible=feasible,
                 mu=mu,
@@ -331,6 +341,6 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
         if not carry_K:  # one backward pass at the final iterate
             _, bwd = pass_at(s)
             k, K, Vxx = bwd.k, bwd.K, bwd.Vxx
-        return S._result(s, k, K, Vxx)
+        return result_of(s, k, K, Vxx)
 
     return init, body, finish

@@ -1,7 +1,8 @@
 """iLQR, iLQG, DDP and stochastic DDP as one jit-compiled solver (thesis Table 8.1),
 and FDDP (``variant="fddp"``, multiple shooting from initial states
 ``solver(x0, U0, params, sp, X0)``: :mod:`pijax.trajopt.fddp`, whose loop
-shares this module's statuses, certificate and ``mu`` schedule).
+shares this solver's statuses, certificate and ``mu`` schedule:
+:mod:`pijax.trajopt.loop`).
 
     solver = make_solver(problem, SolverConfig(variant="ddp"))
     result = solver(x0, U0, params, solver_params())      # jitted
@@ -93,6 +94,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from pijax.trajopt import fddp
 from pijax.trajopt.backward import (
     BackwardResult,
     backward_pass,
@@ -111,6 +113,20 @@ from pijax.trajopt.derivatives import (
     stepwise,
 )
 from pijax.trajopt.linalg import batch_last, batch_rule, mv
+from pijax.trajopt.loop import (
+    CONVERGED,
+    DIVERGED,
+    INFEASIBLE_BOX,
+    MAX_ITERATIONS,
+    STALLED,
+    TrajOptResult,
+    kept,
+    mu_down,
+    mu_up,
+    projected_gradient,
+    result_of,
+    stop_rule,
+)
 from pijax.trajopt.problem import (
     Problem,
     noise_columns,
@@ -141,15 +157,6 @@ _DOUBLINGS = 9
 BOX_MODES = ("none", "boxqp", "clamp_step")
 AUTO = "auto"  # derivatives / box chosen for the problem (SolverConfig.for_problem)
 LINE_SEARCHES = ("sequential", "parallel")
-
-CONVERGED, MAX_ITERATIONS, DIVERGED, STALLED, INFEASIBLE_BOX = 0, 1, 2, 3, 4
-STATUS_NAMES = {
-    CONVERGED: "converged",
-    MAX_ITERATIONS: "max_iterations",
-    DIVERGED: "diverged",
-    STALLED: "stalled",
-    INFEASIBLE_BOX: "infeasible_box",
-}
 
 
 def _check_int(name: str, value, low: int, optional: bool = False) -> None:
@@ -381,40 +388,6 @@ def solver_params(
     )
 
 
-class TrajOptResult(NamedTuple):
-    """Solution; the local policy is ``u = U + k + K (x - X)``.
-
-    Attributes:
-        X: optimal states ``[T+1, n]``.
-        U: optimal controls ``[T, m]``.
-        k: feedforward at the solution ``[T, m]``.
-        K: feedback gains ``[T, m, n]``.
-        cost: final (expected) cost ``[]``.
-        cost_history: cost after each iteration ``[max_iterations + 1]``
-            (entry 0 is the initial cost; NaN after the last iteration).
-        iterations: iterations run (steps tried) ``[]``.
-        mu: final regulariser ``[]``.
-        status: a key of :data:`STATUS_NAMES` ``[]``.
-        Vxx: value Hessians at the solution ``[T+1, n, n]``.
-        expected_reduction: the local model's reduction of a full step at the
-            solution ``[]`` (the certificate's first number).
-        grad: ``max_k |Q_u|`` at the solution, projected onto the box ``[]``.
-    """
-
-    X: jax.Array
-    U: jax.Array
-    k: jax.Array
-    K: jax.Array
-    cost: jax.Array
-    cost_history: jax.Array
-    iterations: jax.Array
-    mu: jax.Array
-    status: jax.Array
-    Vxx: jax.Array
-    expected_reduction: jax.Array
-    grad: jax.Array
-
-
 class _State(NamedTuple):
     """The loop state. ``lin``, ``k``, ``K`` and ``S`` are ``None`` where the
     iteration does not need them (:class:`_Plan`'s ``lean``, ``carry_*``)."""
@@ -541,69 +514,6 @@ def _max_feasible_step(U, k, lower, upper):
     up = jnp.where(pos, (upper - U) / jnp.where(pos, k, 1.0), jnp.inf)
     lo = jnp.where(neg, (lower - U) / jnp.where(neg, k, 1.0), jnp.inf)
     return jnp.clip(jnp.min(jnp.minimum(up, lo)), 0.0, 1.0)
-
-
-def _projected_gradient(Qu, U, lower, upper):
-    """``Q_u`` with the components that push a saturated control outwards
-    zeroed: ``[T, m]`` (the KKT residual of the box)."""
-    tol = 10 * jnp.finfo(U.dtype).eps * (1.0 + jnp.abs(U))
-    at_lo = (U <= lower + tol) & (Qu > 0)
-    at_hi = (U >= upper - tol) & (Qu < 0)
-    return jnp.where(at_lo | at_hi, 0.0, Qu)
-
-
-def _mu_up(mu, delta, sp: SolverParams):
-    delta = jnp.maximum(sp.mu_factor, delta * sp.mu_factor)
-    return jnp.maximum(sp.mu_min, mu * delta), delta
-
-
-def _mu_down(mu, delta, sp: SolverParams):
-    delta = jnp.minimum(1.0 / sp.mu_factor, delta / sp.mu_factor)
-    mu = mu * delta
-    return jnp.where(mu > sp.mu_min, mu, 0.0), delta
-
-
-def _stop_rule(failed, unresolvable, mu_pass, mu, delta, rechecked, sp):
-    """The shooting variants' rule after a failed line search:
-    ``(recheck, capped, stuck, mu, delta)``. A failed search with an expected
-    reduction below the precision of the cost (``unresolvable``), or with mu
-    past its cap, cannot be helped by more mu. At a mu above mu_min the model's
-    reduction is the regularised one, so the first such search resets mu to 0
-    instead (``recheck``): the next pass checks the certificate at minimal
-    regularisation, and only a second one without an accepted step between is
-    stalled."""
-    recheck = unresolvable & (mu_pass > sp.mu_min) & ~rechecked
-    capped = failed & (mu > sp.mu_max) & ~recheck
-    stuck = (unresolvable & ~recheck) | capped
-    mu = jnp.where(recheck, 0.0, mu)
-    delta = jnp.where(recheck, 1.0, delta)
-    return recheck, capped, stuck, mu, delta
-
-
-def _kept(s, **new) -> dict:
-    """The scalars ``new`` of the next state where ``s`` is not finished,
-    ``s``'s own where it is (a finished state comes out unchanged)."""
-    return {name: jnp.where(s.done, getattr(s, name), v) for name, v in new.items()}
-
-
-def _result(s, k, K, Vxx) -> TrajOptResult:
-    """A solver state's :class:`TrajOptResult` (the state of any variant with
-    the fields ``X, U, cost, history, it, mu, status, expected, grad``), with
-    the gains ``k, K`` and value Hessians ``Vxx`` its ``finish`` settled on."""
-    return TrajOptResult(
-        X=s.X,
-        U=s.U,
-        k=k,
-        K=K,
-        cost=s.cost,
-        cost_history=s.history,
-        iterations=s.it,
-        mu=s.mu,
-        status=s.status,
-        Vxx=Vxx,
-        expected_reduction=s.expected,
-        grad=s.grad,
-    )
 
 
 # ----------------------------------------------------------------------------
@@ -787,7 +697,7 @@ def _retries(
         mu, delta, phase, bwd = c
         redo = todo(mu, phase, bwd)
         to_gn = (phase == 0) if second_order else jnp.zeros((), bool)
-        mu_u, delta_u = _mu_up(mu, delta, q)
+        mu_u, delta_u = mu_up(mu, delta, q)
         up = redo & ~to_gn
         mu = jnp.where(up, mu_u, mu)
         delta = jnp.where(up, delta_u, delta)
@@ -960,7 +870,7 @@ def _backward_step(plan: _Plan, s: _State, params, sp: SolverParams) -> _Pass:
         S, P, J_cur = None, None, s.cost
 
     lower, upper = plan.lower, plan.upper
-    Qu = _projected_gradient(bwd.Qu, s.U, lower, upper) if plan.clip else bwd.Qu
+    Qu = projected_gradient(bwd.Qu, s.U, lower, upper) if plan.clip else bwd.Qu
     grad = jnp.max(jnp.abs(Qu))
     gamma = _max_feasible_step(s.U, bwd.k, lower, upper) if plan.clamp_step else 1.0
     expected = -(gamma * bwd.dV[0] + gamma**2 * bwd.dV[1])
@@ -1050,7 +960,7 @@ def _overshoots(plan: _Plan, s: _State, ps: _Pass, Xn, Un, params, sp: SolverPar
     at = _backward(plan, lin_n, Un, ps.mu, _warm(plan, s), sp)
     Q_at = at.Qu
     if plan.clip:
-        Q_at = _projected_gradient(at.Qu, Un, plan.lower, plan.upper)
+        Q_at = projected_gradient(at.Qu, Un, plan.lower, plan.upper)
     dU = Un - s.U
     back = jnp.sum(Q_at * dU) > _CURVATURE * jnp.abs(jnp.sum(ps.Qu * dU))
     return at.ok & back & (ps.gamma >= 1.0), lin_n
@@ -1212,8 +1122,8 @@ def _update(
             X, U,
         )  # fmt: skip
     mu, delta = ps.mu, ps.delta
-    mu_d, delta_d = _mu_down(mu, delta, sp)
-    mu_u, delta_u = _mu_up(mu, delta, sp)
+    mu_d, delta_d = mu_down(mu, delta, sp)
+    mu_u, delta_u = mu_up(mu, delta, sp)
     raise_mu = failed | ps.retry
     mu_new = jnp.where(accept, mu_d, jnp.where(raise_mu, mu_u, mu))
     delta = jnp.where(accept, delta_d, jnp.where(raise_mu, delta_u, delta))
@@ -1224,9 +1134,9 @@ def _update(
     slot = jnp.arange(s.history.shape[0]) == it
     history = jnp.where(slot & stepped, cost, s.history)
 
-    # a failed search that more mu cannot help: _stop_rule
+    # a failed search that more mu cannot help: stop_rule
     unresolvable = failed & (ps.expected <= 100 * plan.eps * jnp.abs(ps.J_cur))
-    recheck, capped, stuck, mu_new, delta = _stop_rule(
+    recheck, capped, stuck, mu_new, delta = stop_rule(
         failed, unresolvable, mu, mu_new, delta, s.rechecked, sp
     )
     status = jnp.select(
@@ -1253,7 +1163,7 @@ def _update(
         S=ps.S,
         trial=jnp.where(search.searching, s.trial + 1, 0) if plan.staged else None,
         finite=search.searching & search.finite if plan.staged else None,
-        **_kept(
+        **kept(
             s,
             mu=mu_new,
             delta=delta,
@@ -1296,7 +1206,7 @@ def _finish(plan: _Plan, s: _State, params, sp: SolverParams) -> TrajOptResult:
         _, _, bwd = _regularised_pass(plan, s, params, sp)
         k, K = bwd.k, bwd.K
         Vxx = s.S if plan.carry_S else bwd.Vxx
-    return _result(s, k, K, Vxx)
+    return result_of(s, k, K, Vxx)
 
 
 class SolverSteps(NamedTuple):
@@ -1345,8 +1255,6 @@ def solver_steps(
     """
     config = config.for_problem(problem)
     if config.variant in SHOOTING_VARIANTS:
-        from pijax.trajopt import fddp
-
         return SolverSteps(*fddp.machinery(problem, config, params, sp, dtype,
                                            lean_gains))  # fmt: skip
     plan = _plan(problem, config, dtype, lean_gains)
