@@ -59,21 +59,10 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from pijax.trajopt import loop
 from pijax.trajopt.backward import backward_pass
 from pijax.trajopt.derivatives import Linearization, linearize
 from pijax.trajopt.linalg import mv
-from pijax.trajopt.loop import (
-    CONVERGED,
-    DIVERGED,
-    MAX_ITERATIONS,
-    STALLED,
-    kept,
-    mu_down,
-    mu_up,
-    projected_gradient,
-    result_of,
-    stop_rule,
-)
 from pijax.trajopt.problem import Problem, rollout, step, trajectory_cost
 
 # crocoddyl's th_acceptnegstep: while the gaps are open, a trial whose cost
@@ -183,7 +172,9 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
             history=history,
             it=jnp.zeros((), jnp.int32),
             done=bad0,
-            status=jnp.where(bad0, DIVERGED, MAX_ITERATIONS).astype(jnp.int32),
+            status=jnp.where(bad0, loop.DIVERGED, loop.MAX_ITERATIONS).astype(
+                jnp.int32
+            ),
             expected=jnp.full((), jnp.inf, dtype),
             grad=jnp.full((), jnp.inf, dtype),
             rechecked=jnp.zeros((), bool),
@@ -216,7 +207,7 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
         fVf = jnp.einsum("ti,tij,tj->", f, bwd.Vxx, f)
         dg = -bwd.dV[0] - Vx_f
         dq = -2.0 * bwd.dV[1] + fVf
-        Qu = projected_gradient(bwd.Qu, s.U, lower, upper) if clip else bwd.Qu
+        Qu = loop.projected_gradient(bwd.Qu, s.U, lower, upper) if clip else bwd.Qu
         grad = jnp.max(jnp.abs(Qu))
         expected_full = dg + 0.5 * dq  # = -(dV0 + dV1) when feasible
         certified = (
@@ -288,8 +279,8 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
         else:
             lin_next = jax.lax.cond(accept, lin_of, lambda X, U: s.lin, X, U)
         mu_pass = mu
-        mu_d, delta_d = mu_down(mu, delta, sp)
-        mu_u, delta_u = mu_up(mu, delta, sp)
+        mu_d, delta_d = loop.mu_down(mu, delta, sp)
+        mu_u, delta_u = loop.mu_up(mu, delta, sp)
         mu = jnp.where(accept, mu_d, jnp.where(failed | retry, mu_u, mu))
         delta = jnp.where(accept, delta_d, jnp.where(failed | retry, delta_u, delta))
         cost = jnp.where(accept, J_new, J_cur)
@@ -302,13 +293,13 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
         unresolvable = (
             failed & s.feasible & (expected_full <= 100 * eps * jnp.abs(J_cur))
         )
-        recheck, capped, stuck, mu, delta = stop_rule(
+        recheck, capped, stuck, mu, delta = loop.stop_rule(
             failed, unresolvable, mu_pass, mu, delta, s.rechecked, sp
         )
         status = jnp.select(
             [certified, (~bwd.ok & ~retry) | (capped & ~any_finite), stuck],
-            [CONVERGED, DIVERGED, STALLED],
-            MAX_ITERATIONS,
+            [loop.CONVERGED, loop.DIVERGED, loop.STALLED],
+            loop.MAX_ITERATIONS,
         ).astype(jnp.int32)
         done = (~can_step & ~retry) | stuck
         new_bwd = live & bwd.ok
@@ -323,7 +314,7 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
             history=history,
             it=it,
             done=s.done | done,
-            **kept(
+            **loop.kept(
                 s,
                 feasible=feasible,
                 mu=mu,
@@ -341,6 +332,6 @@ def machinery(problem: Problem, config, params, sp, dtype, lean_gains=False):
         if not carry_K:  # one backward pass at the final iterate
             _, bwd = pass_at(s)
             k, K, Vxx = bwd.k, bwd.K, bwd.Vxx
-        return result_of(s, k, K, Vxx)
+        return loop.result_of(s, k, K, Vxx)
 
     return init, body, finish
