@@ -92,6 +92,7 @@ API_MODULES = [
     "pijax.trajopt.derivatives",
     "pijax.trajopt.mpc",
     "pijax.trajopt.memory",
+    "pijax.memory",
     "pijax.pi_control",
     "pijax.mppi",
     "pijax.mjcf",

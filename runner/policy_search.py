@@ -26,7 +26,7 @@ import numpy as np
 from pijax.envs import metrics as task_metrics
 from pijax.runner import io, plots
 
-from pijax import engine
+from pijax import engine, memory
 
 log = logging.getLogger(__name__)
 
@@ -40,9 +40,6 @@ _NOT_HASHED = (
     "memory_limit_gb",
     "divergence_ratio",
 )
-# Arrays of one roll-out [N, D, B] alive per roll-out in an update: its
-# parameters theta + eps_t, eps_t, basis g_t and the projected exploration M eps.
-TENSORS_PER_ROLLOUT = 4
 
 
 class Interrupted(RuntimeError):
@@ -98,19 +95,6 @@ def check_resume(cfg: dict, out_dir) -> dict | None:
     return extra
 
 
-def memory_estimate(cfg: dict, size: tuple[int, int, int]) -> int:
-    """Bytes of the roll-out tensors of one update of all runs.
-
-    ``runs x (rollouts + reuse) x N x D x B x bytes x TENSORS_PER_ROLLOUT``,
-    a lower bound of what the compiled update holds at once.
-    """
-    n, d, b = size
-    algo = cfg["algo"]
-    k = int(algo.get("rollouts", 1)) + int(algo.get("reuse", 0) or 0)
-    itemsize = 8 if cfg.get("x64") else 4
-    return int(cfg["runs"]) * k * n * d * b * itemsize * TENSORS_PER_ROLLOUT
-
-
 def total_memory() -> int | None:
     """Physical memory in bytes (``None`` where unknown)."""
     try:
@@ -120,21 +104,24 @@ def total_memory() -> int | None:
 
 
 def check_memory(cfg: dict, size: tuple[int, int, int]) -> int:
-    """Refuse a run whose roll-out tensors would not fit (``ValueError``).
-
-    The limit is ``memory_limit_gb`` (``null``: ``MEMORY_FRACTION`` of RAM).
+    """Refuse a run whose roll-out tensors would not fit (``ValueError``): the
+    library's estimate (:func:`pijax.memory.policy_search_bytes`) of the
+    task's roll-out shape ``size = (N, D, B)`` against ``memory_limit_gb``
+    (``null``: ``MEMORY_FRACTION`` of RAM).
 
     Returns:
         The estimate in bytes.
     """
-    n, d, b = size
-    return refuse_above_limit(
-        cfg,
-        memory_estimate(cfg, size),
-        f"runs x rollouts x N={n} x D={d} x B={b} x {TENSORS_PER_ROLLOUT} arrays "
-        "x bytes",
-        "runs, algo.rollouts or the task size",
+    algo = cfg["algo"]
+    need, formula = memory.policy_search_bytes(
+        size,
+        runs=int(cfg["runs"]),
+        rollouts=int(algo.get("rollouts", 1)),
+        reuse=int(algo.get("reuse", 0) or 0),
+        itemsize=8 if cfg.get("x64") else 4,
     )
+    lower = "runs, algo.rollouts or the task size"
+    return refuse_above_limit(cfg, need, formula, lower)
 
 
 def refuse_above_limit(cfg: dict, need: int, formula: str, lower: str) -> int:
