@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import pathlib
 import subprocess
 import sys
@@ -29,15 +28,11 @@ import time
 
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-
 
 def cli(args: list[str]) -> float:
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
     t = time.perf_counter()
     r = subprocess.run(
         [sys.executable, "-m", "pijax.runner.run", *args],
-        env=env,
         capture_output=True,
         text=True,
     )
@@ -48,7 +43,6 @@ def cli(args: list[str]) -> float:
 
 def engine_only(args, noise: list[float]) -> tuple[float, float]:
     """Seconds for one engine call per point vs one grid call (compiles included)."""
-    sys.path.insert(0, str(ROOT))
     from pijax import engine, envs
     from pijax.pi2 import PI2Config, make_pi2, pi2_params
 
@@ -93,7 +87,9 @@ def main() -> None:
         dirs = json.loads((tmp / "g" / "grid.json").read_text())["dirs"]
         for name in dirs:
             a = json.loads((tmp / "g" / name / "metrics.json").read_text())
-            b = json.loads((tmp / "m" / name / "metrics.json").read_text())
+            # a multirun's job folder: <sweep dir>/<task>/<algo>/<overrides>
+            job = tmp / "m" / args.task / "pi2" / name
+            b = json.loads((job / "metrics.json").read_text())
             rel = abs(a["final_cost_mean"] / b["final_cost_mean"] - 1.0)
             worst = max(worst, rel)
     print(

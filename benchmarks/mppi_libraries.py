@@ -30,26 +30,19 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import pathlib
-import sys
 import time
 
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
+import jax
+import jax.numpy as jnp
+import numpy as np
+from pijax.envs.trajopt_tasks import PEND_G, PEND_I, PEND_L, PEND_M
 
 import pijax  # noqa: F401  (XLA flags)
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from pijax.envs.trajopt_tasks import PEND_G, PEND_I, PEND_L, PEND_M  # noqa: E402
-
-from pijax import (  # noqa: E402
+from pijax import (
     envs,
     mppi,
 )
-from pijax.trajopt.problem import trajectory_cost  # noqa: E402
+from pijax.trajopt.problem import trajectory_cost
 
 
 def pijax_run(task, args, ess, knots, seed):

@@ -20,8 +20,6 @@ Usage: ``python benchmarks/pi2_throughput.py [--dof 10] [--runs 10] [--updates 2
 from __future__ import annotations
 
 import argparse
-import pathlib
-import sys
 import time
 
 import jax  # noqa: E402
@@ -32,10 +30,6 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
-
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-
 import numpy_pi2  # noqa: E402
 from pijax.envs import kinematic  # noqa: E402
 
