@@ -133,3 +133,45 @@ def test_reproduce_is_the_repro_command():
     from pijax.experiments.repro import __main__ as repro_main
 
     assert reproduce.main is repro_main.main
+
+
+def test_tune_all_configs_write_no_value_equal_to_the_composed_default(
+    tmp_path, capsys
+):
+    """``tune_all --configs`` writes a tuned value only where it differs from
+    the composed default it overrides (``test_config_nodes`` fails a
+    restatement); an equal one becomes a comment and a line of output."""
+    import json
+
+    from omegaconf import OmegaConf
+    from pijax.experiments.repro import tune_all
+
+    kept, skipped = tune_all.deviations({"noise": 0.1, "lr": 2.0}, {"noise": 0.1})
+    assert kept == {"lr": 2.0} and skipped == ["noise"]
+    assert tune_all.deviations({"h": 10.0}, {"h": 10}) == ({}, ["h"])  # by value
+    assert tune_all.deviations({"x": 1.0}, {"x": True})[1] == []  # a bool: no number
+    # the composed default is pijax-run's node without the tuned file
+    assert tune_all.inherited("pi2", "reach_1dof")["noise"] == 0.1  # library's
+    assert configs.load("reach_1dof", "pi2")[1]["noise"] == 1.0  # tuned
+
+    out, tuned = tmp_path / "results", tmp_path / "tuned"
+    out.mkdir(), tuned.mkdir()
+    for key, algo, best in [
+        ("reach_1dof", "pi2", {"noise": 0.1}),
+        ("viapoint_ndof_dof2", "power", {"noise": 1.0, "lam": 10.0}),
+        ("viapoint_ndof_dof10", "power", {"noise": 0.1, "lam": 10.0}),
+    ]:
+        data = {"key": key, "algo": algo, "rows": [best], "points": [best]}
+        (out / f"{key}_{algo}.json").write_text(json.dumps(data))
+    defaults = {"noise": 0.1, "lam": 10.0}
+    tune_all.write_configs(out, tuned, default=lambda algo, task, dof: defaults)
+    printed = capsys.readouterr().out
+    assert "pi2_reach_1dof.yaml: noise not written" in printed
+    assert "power_viapoint_ndof.yaml: lam not written" in printed
+    assert "power_viapoint_ndof.yaml: noise" not in printed  # 1.0 at 2 DOF
+    single = tuned / "pi2_reach_1dof.yaml"
+    assert not OmegaConf.load(single)
+    assert "# noise: 0.1 (tuned, equal to the inherited default" in single.read_text()
+    table = OmegaConf.to_container(OmegaConf.load(tuned / "power_viapoint_ndof.yaml"))
+    assert table["per_dof"] == {"dof2": {"noise": 1.0}, "dof10": {"noise": 0.1}}
+    assert set(table) == {"per_dof", "noise"}  # lam: equal at every DOF count

@@ -5,7 +5,8 @@ the chosen value sits on an edge), write
 ``results/tuning/<task>[_dof<d>]_<algo>.json`` and print the values to put in
 ``configs/tuned/<algo>_<task>.yaml``. ``--readme`` rewrites
 ``results/tuning/README.md`` and ``--configs`` the tuned files of the kinematic
-tasks from the JSON files."""
+tasks from the JSON files (a value equal to the composed default it overrides
+is left out, as a comment, and printed: one statement per default)."""
 
 from __future__ import annotations
 
@@ -94,10 +95,63 @@ def _value(v: float) -> str:
     return txt if "." in txt else f"{txt}.0"
 
 
-def write_configs(out=pathlib.Path("results/tuning"), tuned=TUNED) -> list:
+def inherited(algo: str, task: str, dof: str = "") -> dict:
+    """The ``algo`` node that ``pijax-run algo=<algo> task=<task>
+    [task.dof=<dof>]`` composes without its tuned file: the values a tuned
+    file overrides (the library's base, the algorithm file, the task's)."""
+    overrides = ["~tuned"] + ([f"task.dof={dof}"] if dof else [])
+    return configs.load(task, algo, overrides)[1]
+
+
+def deviations(values: dict, default: dict) -> tuple[dict, list[str]]:
+    """``(kept, skipped)``: the tuned ``values`` that differ from the composed
+    ``default`` they override, and the names of those equal to it (numbers by
+    value: ``1`` equals ``1.0``), which a tuned file must not restate (one
+    statement per default, ``tests/test_config_nodes.py``)."""
+    kept, skipped = {}, []
+    for key, value in values.items():
+        was = default.get(key)
+        number = isinstance(was, int | float) and not isinstance(was, bool)
+        if number and float(was) == float(value):
+            skipped.append(key)
+        else:
+            kept[key] = value
+    return kept, skipped
+
+
+SKIPPED = "# {key}: {value} (tuned, equal to the inherited default: not restated)\n"
+
+
+def _per_dof(by_dof: dict, fallback: dict, same: set) -> str:
+    """The per-DOF table and the keys that read it, the keys in ``same`` (equal
+    to the default at every DOF count) as comments."""
+    text = ""
+    if set(fallback) - same:
+        text += "per_dof:  # by task.dof; other DOF counts take the 10-DOF values\n"
+        for d in sorted(by_dof, key=int):
+            vals = ", ".join(
+                f"{k}: {_value(v)}" for k, v in by_dof[d].items() if k not in same
+            )
+            text += f"  dof{d}: {{{vals}}}\n"
+    for k, v in fallback.items():
+        if k in same:
+            text += SKIPPED.format(key=k, value=_value(v))
+        else:
+            text += (
+                f"{k}: ${{oc.select:algo.per_dof.dof${{task.dof}}.{k},{_value(v)}}}\n"
+            )
+    return text
+
+
+def write_configs(
+    out=pathlib.Path("results/tuning"), tuned=TUNED, default=inherited
+) -> list:
     """``configs/tuned/<algo>_<task>.yaml`` of the kinematic tasks from the
     JSON files (per DOF count for viapoint_ndof; other DOF counts take the
-    10-DOF values). Returns the paths written."""
+    10-DOF values). A tuned value equal to the composed default it overrides
+    (``default(algo, task, dof)``, :func:`inherited`) is not written as a key
+    but as a comment saying so, and printed; for a per-DOF table, a key whose
+    value equals the default at every DOF count. Returns the paths written."""
     chosen: dict = {}
     for path in sorted(out.glob("*.json")):
         data = json.loads(path.read_text())
@@ -110,20 +164,24 @@ def write_configs(out=pathlib.Path("results/tuning"), tuned=TUNED) -> list:
     written = []
     for (algo, task), by_dof in sorted(chosen.items()):
         text = HEADER.format(algo=algo, task=task)
+        skipped = {
+            d: deviations(vals, default(algo, task, d))[1] for d, vals in by_dof.items()
+        }
+        same = set.intersection(*(set(names) for names in skipped.values()))
+        # the values of a single file, or a per-DOF file's fallback
+        fallback = by_dof.get("", by_dof.get("10", next(iter(by_dof.values()))))
         if "" in by_dof:
-            text += "".join(f"{k}: {_value(v)}\n" for k, v in by_dof[""].items())
+            for k, v in by_dof[""].items():
+                line = SKIPPED if k in same else "{key}: {value}\n"
+                text += line.format(key=k, value=_value(v))
         else:
-            text += "per_dof:  # by task.dof; other DOF counts take the 10-DOF values\n"
-            for d in sorted(by_dof, key=int):
-                vals = ", ".join(f"{k}: {_value(v)}" for k, v in by_dof[d].items())
-                text += f"  dof{d}: {{{vals}}}\n"
-            fallback = by_dof.get("10", next(iter(by_dof.values())))
-            for k, v in fallback.items():
-                text += (
-                    f"{k}: ${{oc.select:algo.per_dof.dof${{task.dof}}.{k},"
-                    f"{_value(v)}}}\n"
-                )
+            text += _per_dof(by_dof, fallback, same)
         path = tuned / f"{algo}_{task}.yaml"
+        for k in sorted(same):
+            print(
+                f"{path.name}: {k} not written, equal to the composed default "
+                f"({_value(fallback[k])})"
+            )
         path.write_text(text)
         written.append(path)
     return written
