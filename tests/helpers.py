@@ -13,7 +13,8 @@ pytest puts ``tests/`` on ``sys.path`` (no ``__init__.py`` here, the default
   dicts, through the studies' kit (:mod:`pijax.experiments.kit.configs`).
 - :func:`lq_problem`, :func:`riccati`, :data:`ONE_D`: the linear-quadratic
   problem of the path-integral tests (``test_pi_control``, ``test_mppi``) and
-  its exact discrete Riccati plan.
+  its exact discrete Riccati plan; :func:`discrete_riccati`, the recursion
+  itself (also the solver tests' reference, ``test_trajopt_solver``).
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ __all__ = [
     "ROOT",
     "cli_env",
     "composed",
+    "discrete_riccati",
     "load",
     "lq_problem",
     "riccati",
@@ -126,6 +128,24 @@ def lq_problem(A, G, Q, R, Qf, noise=None, bounds=None, horizon=LQ_T, dt=LQ_DT):
     )
 
 
+def discrete_riccati(F, B, Q, R, Qf, horizon, extra_uu=None):
+    """Finite-horizon Riccati recursion of ``x' = F x + B u`` with stage cost
+    ``(x^T Q x + u^T R u) / 2`` and terminal cost ``x^T Qf x / 2``:
+    ``(K, P)``, the gains ``K_t`` of ``u = -K_t x`` (``t = 0 .. T-1``) and the
+    value Hessians ``P_t`` (``t = 0 .. T``, ``P_T = Qf``). ``extra_uu(P)`` is
+    added to ``R + B^T P B`` (the control-dependent noise of iLQG)."""
+    P, Ks, Ps = Qf, [], [Qf]
+    for _ in range(horizon):
+        Huu = R + B.T @ P @ B
+        if extra_uu is not None:
+            Huu = Huu + extra_uu(P)
+        K = np.linalg.pinv(Huu) @ B.T @ P @ F
+        P = Q + F.T @ P @ (F - B @ K)
+        Ks.append(K)
+        Ps.append(P)
+    return Ks[::-1], Ps[::-1]
+
+
 def riccati(A, G, Q, R, Qf, x0, R_drift=None, horizon=LQ_T, dt=LQ_DT):
     """Discrete Riccati over the plan: ``(U*: [T, m], X*: [T+1, n], K, P)``.
 
@@ -133,13 +153,7 @@ def riccati(A, G, Q, R, Qf, x0, R_drift=None, horizon=LQ_T, dt=LQ_DT):
     A, G, Q, R, Qf = (np.asarray(v, float) for v in (A, G, Q, R, Qf))
     Rd = R if R_drift is None else np.asarray(R_drift, float)
     F, B = np.eye(A.shape[0]) + A * dt, G * dt
-    P, Ks, Ps = Qf, [], [Qf]
-    for _ in range(horizon):
-        K = np.linalg.pinv(Rd * dt + B.T @ P @ B) @ B.T @ P @ F
-        P = Q * dt + F.T @ P @ (F - B @ K)
-        Ks.append(K)
-        Ps.append(P)
-    Ks, Ps = Ks[::-1], Ps[::-1]
+    Ks, Ps = discrete_riccati(F, B, Q * dt, Rd * dt, Qf, horizon)
     X, U = [np.asarray(x0, float)], []
     for K in Ks:
         U.append(-K @ X[-1])

@@ -8,6 +8,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
+from helpers import discrete_riccati
 from pijax.envs.trajopt_tasks import pendulum, unicycle
 from pijax.runner.trajopt import settings
 
@@ -65,17 +66,11 @@ def _lq_problem(A, B, noise=None):
     )
 
 
-def _riccati(A, B, extra_uu=lambda S: 0.0):
-    """Plain NumPy finite-horizon Riccati recursion: gains [T, m, n], S_0."""
-    S, gains = QF, []
-    for _ in range(T):
-        Quu = R + B.T @ S @ B + extra_uu(S)
-        Qux = B.T @ S @ A
-        K = -np.linalg.solve(Quu, Qux)
-        gains.append(K)
-        S = Q + A.T @ S @ A + Qux.T @ K
-        S = 0.5 * (S + S.T)
-    return np.array(gains[::-1]), S
+def _riccati(A, B, extra_uu=None, R=R):
+    """The shared Riccati recursion (tests/helpers.py) of the discrete
+    system: gains ``[T, m, n]`` of ``u = K x`` and ``S_0``."""
+    Ks, Ps = discrete_riccati(A, B, Q, R, QF, T, extra_uu)
+    return -np.array(Ks), Ps[0]
 
 
 def _run(problem, variant, x0=X0, **kw):
@@ -455,12 +450,7 @@ def test_regularised_value_update_is_the_riccati_of_the_regularised_model():
     inf = jnp.full(M, jnp.inf)
     mu = 0.7
     bwd = backward_pass(lin, U, mu, 0.0, -inf, inf, U, Expansion(1, 0))
-    global R
-    R_plain, R = R, R + mu * np.eye(M)
-    try:
-        gains, S0 = _riccati(A, B)
-    finally:
-        R = R_plain
+    gains, S0 = _riccati(A, B, R=R + mu * np.eye(M))
     np.testing.assert_allclose(bwd.K, gains, atol=1e-10)
     np.testing.assert_allclose(bwd.Vxx[0], S0, atol=1e-10)
     # the expected reduction is that of the regularised model: k^T Q_u + k^T H k / 2
