@@ -216,6 +216,120 @@ def _host_callbacks(lowered) -> list:
     return list(compile_args.get("host_callbacks", ()))
 
 
+# --- host functions a later process can bind without tracing ---
+
+
+class HostFunction:
+    """A Python function pijax hands to ``jax.pure_callback``, with the recipe
+    that makes it again in another process: ``kind`` names a factory
+    registered with :func:`register_host_function` and ``args`` (JSON-able:
+    a model's digest, a step, a dtype) are its arguments. A program whose host
+    callbacks are all ``HostFunction`` s can be loaded by
+    :func:`compile_cached` without tracing: the loading process rebuilds each
+    callback from its recipe instead of lowering the program again.
+
+    Example:
+        ``HostFunction(host, "native_fd", model=digest, eps=1e-6,
+        dtype="float64")``
+    """
+
+    __slots__ = ("fn", "kind", "args")
+
+    def __init__(self, fn, kind: str, **args):
+        self.fn, self.kind, self.args = fn, kind, args
+
+    def __call__(self, *args, **kwargs):
+        return self.fn(*args, **kwargs)
+
+    def __repr__(self):
+        return f"HostFunction({self.kind}, {self.args})"
+
+
+_HOST_FACTORIES = {}  # kind -> factory(**args) -> HostFunction | None
+
+
+def register_host_function(kind: str, factory) -> None:
+    """Register ``factory(**args) -> HostFunction | None`` for the host
+    functions of ``kind``: given a recipe's ``args`` it returns the function
+    of this process (None where this process has nothing to make it from,
+    e.g. no live model of that digest; the program is then traced)."""
+    _HOST_FACTORIES[kind] = factory
+
+
+def _cells(fn) -> dict:
+    """A function's closure by free-variable name ({} for anything else)."""
+    code, closure = getattr(fn, "__code__", None), getattr(fn, "__closure__", None)
+    if code is None or not closure:
+        return {}
+    return {n: c.cell_contents for n, c in zip(code.co_freevars, closure, strict=True)}
+
+
+def _recipe(callback):
+    """How to make a lowered host ``callback`` again, or None.
+
+    ``jax.pure_callback`` lowers a function ``f`` (JAX 0.10:
+    ``callback.emit_python_callback``) to ``_wrapped_callback(*flat)``, which
+    calls ``f`` through its argument tree, converts the results to arrays and
+    checks them against the result shapes. The recipe records ``f`` 's
+    :class:`HostFunction` recipe, the argument tree and the result shapes and
+    dtypes; a callback that is not this (another JAX, ``io_callback`` with a
+    token, a function that is no ``HostFunction``) gives None.
+    """
+    outer = _cells(callback)
+    if outer.get("platform") not in ("cpu", "cuda", "rocm"):
+        return None  # TPU drops empty results in the wrapper
+    flat = _cells(outer.get("callback")).get("callback")
+    fn, in_tree = getattr(flat, "callback_func", None), getattr(flat, "in_tree", None)
+    avals = outer.get("result_avals")
+    if not isinstance(fn, HostFunction) or in_tree is None or avals is None:
+        return None
+    results = [(tuple(a.shape), str(a.dtype)) for a in avals]
+    return dict(kind=fn.kind, args=dict(fn.args), in_tree=in_tree, results=results)
+
+
+def _recipes(callbacks):
+    """The recipes of all ``callbacks`` (in their order), or None if any
+    cannot be made again."""
+    recipes = [_recipe(c) for c in callbacks]
+    return None if any(r is None for r in recipes) else recipes
+
+
+def _bind(recipe):
+    """This process's host callback for ``recipe`` (what lowering would have
+    made: the function called through its argument tree, results as arrays
+    checked against their shapes and dtypes), or None if no factory of its
+    kind is registered or the factory has nothing to make it from."""
+    import numpy as np
+
+    factory = _HOST_FACTORIES.get(recipe["kind"])
+    fn = None if factory is None else factory(**recipe["args"])
+    if fn is None:
+        return None
+    in_tree = recipe["in_tree"]
+    results = [(tuple(shape), np.dtype(d)) for shape, d in recipe["results"]]
+
+    def callback(*flat):
+        import jax
+
+        args, kwargs = in_tree.unflatten(flat)
+        out = [np.asarray(a) for a in jax.tree.leaves(fn(*args, **kwargs))]
+        out = [np.asarray(a, jax.dtypes.canonicalize_dtype(a.dtype)) for a in out]
+        if len(out) != len(results):
+            raise RuntimeError(
+                f"host function {recipe['kind']} returned {len(out)} arrays, "
+                f"expected {len(results)}"
+            )
+        for i, (a, (shape, dtype)) in enumerate(zip(out, results, strict=True)):
+            if a.shape != shape or a.dtype != dtype:
+                raise RuntimeError(
+                    f"host function {recipe['kind']} result #{i} is "
+                    f"{a.dtype}{list(a.shape)}, expected {dtype}{list(shape)}"
+                )
+        return tuple(out)
+
+    return callback
+
+
 _ENTRY_FORMAT = 1  # of the files in <cache folder>/executables
 
 
@@ -325,15 +439,21 @@ def compile_cached(fn, args, folder=None, key=None):
     :func:`_environment` (JAX, jaxlib and MuJoCo versions, devices, CPU,
     ``XLA_FLAGS``, precision). A hit skips compiling. Host callbacks
     (``jax.pure_callback``: MuJoCo's ``native_fd``) are made again by this
-    process's tracing and lowering and bound to the loaded executable by
-    number (JAX's own cache never writes such executables: their callbacks
-    live in the process).
+    process (lowering, or a recipe below) and bound to the loaded executable
+    by number (JAX's own cache never writes such executables: their
+    callbacks live in the process).
 
     ``key`` (JSON-able: everything the traced program depends on, e.g. the
     settings and a :func:`source_digest` of the code and models) also
-    records which entry it lowered to, for programs without host callbacks:
-    a later process with the same ``key``, arguments and environment loads
-    that entry without tracing or lowering.
+    records which entry it lowered to: a later process with the same
+    ``key``, arguments and environment loads that entry without tracing or
+    lowering. A program with host callbacks gets this shortcut when each of
+    them is a :class:`HostFunction`: the record holds each one's recipe, by
+    number, and the later process binds the function its registered factory
+    makes from the recipe (no factory, or nothing to make it from, e.g. a
+    model of another digest: traced and lowered as without a key, reported
+    in ``info["key_fallback"]``). A program with any other host callback is
+    never recorded under its key.
 
     An entry that cannot be read, fails its checksum or was made for other
     arguments (corrupt, truncated, another format) is compiled afresh and
@@ -345,9 +465,12 @@ def compile_cached(fn, args, folder=None, key=None):
         ``info``: ``executable`` (``"hit" | "written" | "replaced" | "not
         saved" | "off"``), the seconds ``load_s`` and, where they ran,
         ``trace_s``, ``lower_s``, ``compile_s``; ``error`` where an entry was
-        replaced or not saved.
+        replaced or not saved; ``host_callbacks`` (how many were bound from
+        recipes) on a hit by ``key``; ``key_fallback`` (why) where a record
+        under ``key`` existed but could not serve.
     """
     import pathlib
+    import pickle
     import time
 
     info = {"executable": "off"}
@@ -372,9 +495,14 @@ def compile_cached(fn, args, folder=None, key=None):
     if root is not None and key is not None:
         alias = root / f"{_digest(key, signature, env)}.key"
     if alias is not None and alias.exists():
-        name = alias.read_text(errors="replace").strip()
-        if (compiled := attempt(root / f"{name}.bin", [])) is not None:
-            return compiled, info
+        name, callbacks, why = _read_alias(alias)
+        if why is None:
+            compiled = attempt(root / f"{name}.bin", callbacks)
+            if compiled is not None:
+                info["host_callbacks"] = len(callbacks)  # bound from recipes
+                return compiled, info
+            why = info.pop("error", f"no entry {name}.bin")
+        info.update(executable="off", key_fallback=why)  # traced below
     t0 = time.perf_counter()
     traced = fn.trace(*args)
     info["trace_s"] = time.perf_counter() - t0
@@ -400,6 +528,33 @@ def compile_cached(fn, args, folder=None, key=None):
         except Exception as e:  # noqa: BLE001  not saved: the run goes on
             info.update(executable="not saved", error=f"{type(e).__name__}: {e}"[:200])
             return compiled, info
-    if alias is not None and not callbacks:  # the next process may skip tracing
-        _write_atomically(alias, name.encode())
+    recipes = _recipes(callbacks)
+    if alias is not None and recipes is not None:  # the next process may skip tracing
+        record = {"format": _ALIAS_FORMAT, "name": name, "host_callbacks": recipes}
+        _write_atomically(alias, pickle.dumps(record))
     return compiled, info
+
+
+_ALIAS_FORMAT = 2  # of the files <cache folder>/executables/<key digest>.key
+
+
+def _read_alias(path):
+    """``(entry name, host callbacks, None)`` from an alias file, or
+    ``(None, None, why)`` when it cannot serve (unreadable, another format, a
+    host function this process cannot make)."""
+    import pickle
+
+    try:
+        record = pickle.loads(path.read_bytes())
+        if record["format"] != _ALIAS_FORMAT:
+            raise ValueError(f"format {record['format']}")
+        name, recipes = str(record["name"]), list(record["host_callbacks"])
+    except Exception as e:  # noqa: BLE001  an old or damaged alias: trace
+        return None, None, f"unreadable key file ({type(e).__name__}: {e})"[:200]
+    callbacks = []
+    for recipe in recipes:
+        if (callback := _bind(recipe)) is None:
+            what = f"{recipe['kind']} {recipe['args']}"
+            return None, None, f"no host function {what} in this process"[:200]
+        callbacks.append(callback)
+    return name, callbacks, None

@@ -27,7 +27,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from pijax.trajopt.problem import Problem, noise_columns, running_cost, step
+from pijax._xla import HostFunction, register_host_function
+from pijax.trajopt.problem import (
+    NativeModel,
+    Problem,
+    noise_columns,
+    running_cost,
+    step,
+)
 
 PROVIDERS = ("autodiff", "mjx_autodiff", "native_fd", "native_fd2")
 
@@ -114,7 +121,16 @@ def _mjx_autodiff(problem, X, U, ts, params, order, batch_size):
 
 
 def _native_fd_host(model, eps):
+    """Host function ``(X [..., n], U [..., m]) -> (A, B)`` by
+    ``mjd_transitionFD`` at each point, in order, on an ``MjData`` reused
+    from call to call and reset at each (as a new one: the constraint
+    solver's warm start carries from one point to the next within a call
+    only). Calls at the same time (XLA runs independent callbacks in
+    parallel) take different ``MjData``."""
     import mujoco
+
+    nq, nv, na = model.nq, model.nv, model.na
+    idle = []  # MjData not in use (list.pop / append are atomic)
 
     def host(X, U):
         X = np.asarray(X, np.float64)
@@ -123,24 +139,46 @@ def _native_fd_host(model, eps):
         Xf, Uf = X.reshape(-1, n), U.reshape(-1, m)
         A = np.zeros((Xf.shape[0], n, n))
         B = np.zeros((Xf.shape[0], n, m))
-        data = mujoco.MjData(model)
-        nq, nv = model.nq, model.nv
+        try:
+            data = idle.pop()
+            mujoco.mj_resetData(model, data)
+        except IndexError:
+            data = mujoco.MjData(model)
+        qpos, qvel, act, ctrl = data.qpos, data.qvel, data.act, data.ctrl
         for i in range(Xf.shape[0]):
-            data.qpos[:] = Xf[i, :nq]
-            data.qvel[:] = Xf[i, nq : nq + nv]
-            if model.na:
-                data.act[:] = Xf[i, nq + nv :]
-            data.ctrl[:] = Uf[i]
+            x = Xf[i]
+            qpos[:] = x[:nq]
+            qvel[:] = x[nq : nq + nv]
+            if na:
+                act[:] = x[nq + nv :]
+            ctrl[:] = Uf[i]
             mujoco.mjd_transitionFD(model, data, eps, True, A[i], B[i], None, None)
+        idle.append(data)
         return A.reshape(lead + (n, n)), B.reshape(lead + (n, m))
 
     return host
 
 
+FD_EPS = 1e-6  # step of native_fd (mjd_transitionFD)
+
+
+def native_fd_host(native: NativeModel, eps: float, dtype) -> HostFunction:
+    """``native_fd`` 's host callback ``(X, U) -> (A, B)`` in ``dtype``, named
+    by its recipe (model digest, step, dtype) so that a later process can
+    bind it to a loaded executable without tracing (:mod:`pijax._xla`)."""
+    host = _native_fd_host(native.model, eps)
+    dtype = np.dtype(dtype)
+
+    def cb(X, U):
+        A, B = host(X, U)
+        return A.astype(dtype), B.astype(dtype)
+
+    return HostFunction(cb, "native_fd", model=native.digest, eps=eps, dtype=dtype.name)
+
+
 def _native_fd(problem, X, U, ts, params, order, batch_size):
     if order > 1:
         raise ValueError("native_fd gives first-order dynamics derivatives only")
-    native = problem.native
     n, m = problem.n_state, problem.n_control
     T = X.shape[0]
     dtype = X.dtype
@@ -148,12 +186,7 @@ def _native_fd(problem, X, U, ts, params, order, batch_size):
         jax.ShapeDtypeStruct((T, n, n), dtype),
         jax.ShapeDtypeStruct((T, n, m), dtype),
     )
-    host = _native_fd_host(native.model, 1e-6)
-
-    def cb(X, U):
-        A, B = host(X, U)
-        return A.astype(dtype), B.astype(dtype)
-
+    cb = native_fd_host(problem.native, FD_EPS, dtype)
     return jax.pure_callback(cb, out, X, U, vmap_method="expand_dims")
 
 
@@ -245,12 +278,37 @@ def _native_fd2(problem, X, U, ts, params, order, batch_size):
     T, dtype = X.shape[0], X.dtype
     shapes = ((n, n), (n, m), (n, n, n), (n, n, m), (n, m, m))
     out = tuple(jax.ShapeDtypeStruct((T,) + s, dtype) for s in shapes)
-    host = _native_fd2_host(problem.native.model, FD2_EPS, FD2_OUTER_EPS)
+    cb = native_fd2_host(problem.native, FD2_EPS, FD2_OUTER_EPS, dtype)
+    return jax.pure_callback(cb, out, X, U, vmap_method="expand_dims")
+
+
+def native_fd2_host(native: NativeModel, eps: float, outer: float, dtype):
+    """``native_fd2`` 's host callback ``(X, U) -> (A, B, fxx, fxu, fuu)`` in
+    ``dtype``, named by its recipe as :func:`native_fd_host`."""
+    host = _native_fd2_host(native.model, eps, outer)
+    dtype = np.dtype(dtype)
 
     def cb(X, U):
         return tuple(a.astype(dtype) for a in host(X, U))
 
-    return jax.pure_callback(cb, out, X, U, vmap_method="expand_dims")
+    return HostFunction(
+        cb, "native_fd2", model=native.digest, eps=eps, outer=outer, dtype=dtype.name
+    )
+
+
+def _rebuild(make):
+    """A :func:`pijax._xla.register_host_function` factory: ``make(native,
+    **args)`` for the live model of the recipe's digest (None without one)."""
+
+    def factory(model, **args):
+        native = NativeModel.find(model)
+        return None if native is None else make(native, **args)
+
+    return factory
+
+
+register_host_function("native_fd", _rebuild(native_fd_host))
+register_host_function("native_fd2", _rebuild(native_fd2_host))
 
 
 _PROVIDER_FNS = {

@@ -18,6 +18,8 @@ One notation everywhere in :mod:`pijax.trajopt`::
 from __future__ import annotations
 
 import dataclasses
+import functools
+import weakref
 from collections.abc import Callable
 from typing import Any
 
@@ -94,14 +96,40 @@ class NativeModel:
     """A native MuJoCo model behind an MJX step, for finite differences on CPU.
 
     The state is ``x = [qpos, qvel, act]`` (so ``nq == nv`` is required).
+    The live instances can be found by :attr:`digest`
+    (:meth:`find`: a later process binds its host callbacks to a loaded
+    executable by the models it has built, see :mod:`pijax._xla`).
     """
 
     model: Any  # mujoco.MjModel
+
+    def __post_init__(self):
+        _NATIVE_MODELS.add(self)
 
     @property
     def n_state(self) -> int:
         m = self.model
         return m.nq + m.nv + m.na
+
+    @functools.cached_property
+    def digest(self) -> str:
+        """SHA-256 of the model's binary form (``mj_saveModel``): equal for
+        equal models, in any process."""
+        import hashlib
+
+        import mujoco
+
+        buffer = np.zeros(mujoco.mj_sizeModel(self.model), np.uint8)
+        mujoco.mj_saveModel(self.model, None, buffer)
+        return hashlib.sha256(buffer.tobytes()).hexdigest()
+
+    @staticmethod
+    def find(digest: str):
+        """A live :class:`NativeModel` whose :attr:`digest` is ``digest``, or None."""
+        return next((n for n in list(_NATIVE_MODELS) if n.digest == digest), None)
+
+
+_NATIVE_MODELS = weakref.WeakSet()  # every live NativeModel (NativeModel.find)
 
 
 def step(problem: Problem, x, u, t, params):
