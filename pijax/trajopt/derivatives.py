@@ -296,19 +296,28 @@ def native_fd2_host(native: NativeModel, eps: float, outer: float, dtype):
     )
 
 
-def _rebuild(make):
+def _rebuild(make, steps):
     """A :func:`pijax._xla.register_host_function` factory: ``make(native,
-    **args)`` for the live model of the recipe's digest (None without one)."""
+    **args)`` for the live model of the recipe's digest, when the recipe's
+    steps are ``steps()`` (this code's: a recipe of other steps is not what
+    this process would trace); None otherwise."""
 
-    def factory(model, **args):
+    def factory(model, dtype, **args):
         native = NativeModel.find(model)
-        return None if native is None else make(native, **args)
+        if native is None or args != steps():
+            return None
+        return make(native, dtype=dtype, **args)
 
     return factory
 
 
-register_host_function("native_fd", _rebuild(native_fd_host))
-register_host_function("native_fd2", _rebuild(native_fd2_host))
+register_host_function(
+    "native_fd", _rebuild(native_fd_host, lambda: {"eps": FD_EPS})
+)
+register_host_function(
+    "native_fd2",
+    _rebuild(native_fd2_host, lambda: {"eps": FD2_EPS, "outer": FD2_OUTER_EPS}),
+)
 
 
 _PROVIDER_FNS = {
