@@ -100,11 +100,13 @@ def compiled_and_timed(fn, *args, key=None):
     With the compile cache on, the executable is saved in its folder and
     loaded by a second process (:func:`pijax._xla.compile_cached`): under
     ``key`` (a JSON-able description of everything the traced program depends
-    on) skipping tracing, lowering and compiling, else under the lowered
-    program (a program with host callbacks) skipping compiling. ``info`` has
-    the phases' seconds (``trace_s``, ``lower_s``, ``load_s``, ``compile_s``
-    where they ran, ``first_call_s``), ``executable`` (hit, written, ...) and
-    JAX's persistent-cache hits and misses during compilation."""
+    on) skipping tracing, lowering and compiling (``native_fd`` 's MuJoCo
+    callbacks made from their recorded recipes), else under the lowered
+    program skipping compiling. ``info`` has the phases' seconds
+    (``trace_s``, ``lower_s``, ``load_s``, ``compile_s`` where they ran,
+    ``first_call_s``), ``executable`` (hit, written, ...), ``host_callbacks``
+    / ``key_fallback`` (:func:`pijax._xla.compile_cached`) and JAX's
+    persistent-cache hits and misses during compilation."""
     if not hasattr(fn, "lower"):
         out, first, second = timed(fn, *args)
         return out, first, second, {}
