@@ -18,7 +18,6 @@ One notation everywhere in :mod:`pijax.trajopt`::
 from __future__ import annotations
 
 import dataclasses
-import functools
 import weakref
 from collections.abc import Callable
 from typing import Any
@@ -111,10 +110,11 @@ class NativeModel:
         m = self.model
         return m.nq + m.nv + m.na
 
-    @functools.cached_property
+    @property
     def digest(self) -> str:
-        """SHA-256 of the model's binary form (``mj_saveModel``): equal for
-        equal models, in any process."""
+        """SHA-256 of the model's binary form (``mj_saveModel``, read afresh:
+        an ``MjModel`` can be changed in place): equal for equal models, in
+        any process."""
         import hashlib
 
         import mujoco
