@@ -549,12 +549,11 @@ def _read_alias(path):
         if record["format"] != _ALIAS_FORMAT:
             raise ValueError(f"format {record['format']}")
         name, recipes = str(record["name"]), list(record["host_callbacks"])
+        callbacks = [_bind(recipe) for recipe in recipes]
     except Exception as e:  # noqa: BLE001  an old or damaged alias: trace
-        return None, None, f"unreadable key file ({type(e).__name__}: {e})"[:200]
-    callbacks = []
-    for recipe in recipes:
-        if (callback := _bind(recipe)) is None:
+        return None, None, f"key file unusable ({type(e).__name__}: {e})"[:200]
+    for recipe, callback in zip(recipes, callbacks, strict=True):
+        if callback is None:
             what = f"{recipe['kind']} {recipe['args']}"
             return None, None, f"no host function {what} in this process"[:200]
-        callbacks.append(callback)
     return name, callbacks, None

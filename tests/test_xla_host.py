@@ -134,6 +134,13 @@ def test_a_recipe_this_process_cannot_make_is_traced(tmp_path, monkeypatch):
     _, info = _xla.compile_cached(fn, args, tmp_path, key=KEY)  # recorded again
     assert info["executable"] == "hit" and "trace_s" not in info
 
+    # a recipe its factory cannot read (no arguments): traced, not an error
+    path, record = _record(tmp_path)
+    record["host_callbacks"][0]["args"] = {}
+    path.write_bytes(pickle.dumps(record))
+    _, info = _xla.compile_cached(fn, args, tmp_path, key=KEY)
+    assert "TypeError" in info["key_fallback"] and "trace_s" in info
+
     # another step than this code's: the recorded function is not the one this
     # process would trace (refused, traced with the new step)
     monkeypatch.setattr(derivatives, "FD_EPS", 1e-4)
