@@ -282,6 +282,10 @@ def dynamics(model: mujoco.MjModel) -> Callable:
 
     ``x = [qpos, qvel, act]`` (``nq == nv`` required), ``u = ctrl``; the step
     uses ``model`` as given (:func:`problem` passes it :func:`unclamped`).
+    The step is a jitted function of its own: a solver that calls it at
+    several places (the initial roll-out, the line search's trials) traces
+    ``mjx.step`` once per shape and dtype, not at each place (XLA inlines
+    it: the same program, the same numbers).
     """
     if model.nq != model.nv:
         raise ValueError("mjcf.dynamics needs nq == nv (no free or ball joints)")
@@ -291,10 +295,14 @@ def dynamics(model: mujoco.MjModel) -> Callable:
     mx = _mjx_model(model)
     nq, nv = model.nq, model.nv
 
-    def step(x, u, t, params):
+    @jax.jit
+    def advance(x, u):  # x: [n], u: [m] -> x_next: [n]
         d = _load_state(mx, x, nq, nv).replace(ctrl=u.astype(x.dtype))
         d = mjx.step(mx, d)
         return jnp.concatenate([d.qpos, d.qvel, d.act]).astype(x.dtype)
+
+    def step(x, u, t, params):
+        return advance(x, u)
 
     return step
 

@@ -428,3 +428,28 @@ def test_dmp_outputs_map_onto_the_control_range(arm):
     np.testing.assert_array_equal(
         mjcf.initial_state(arm, qvel=[1.0, 2.0]), [0, 0, 1, 2]
     )
+
+
+def test_a_solver_traces_the_mjx_step_once(monkeypatch):
+    """The initial roll-out and the line search's trials share one traced
+    ``mjx.step`` (:func:`pijax.mjcf.dynamics` jits its step): traced once,
+    not once per place that calls it."""
+    from pijax import envs
+    from pijax._mujoco import import_mjx
+
+    mjx = import_mjx()
+    traced = []
+    step = mjx.step
+
+    def counting(m, d):
+        traced.append(jax.typeof(d.qpos))
+        return step(m, d)
+
+    monkeypatch.setattr(mjx, "step", counting)
+    task = envs.make_task("pendulum", horizon=5)
+    config = trajopt.SolverConfig("ilqr").for_problem(task.problem)
+    solver = trajopt.make_solver(task.problem, config)
+    x0, U0 = jnp.asarray(task.x0), task.initial_controls(jnp.float64)
+    params = trajopt.solver_params()
+    solver.trace(x0, U0, task.params, params)
+    assert traced == [jax.typeof(jnp.zeros(1))]  # qpos [1], float64: once
