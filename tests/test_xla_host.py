@@ -167,3 +167,27 @@ def test_a_recipe_this_process_cannot_make_is_traced(tmp_path, monkeypatch):
     assert "no host function native_fd" in info["key_fallback"] and "trace_s" in info
     got = [np.asarray(a) for a in got(*args)]
     assert _same(got, _fresh(fn, args)) and not _same(got, want)
+
+
+def test_mujoco_derivatives_broadcast_a_shared_control_over_batched_states():
+    """A batch solver vmaps the states and shares ``U0`` (in_axes None), so
+    the host gets ``X: [B, T, n]`` beside ``U: [1, T, m]``: each batch row
+    must be the linearisation of its own states with the shared controls."""
+    problem = _problem(0.1)
+    X = jnp.linspace(-0.7, 0.7, 3 * 5 * 2).reshape(3, 5, 2)
+    U = jnp.linspace(-1.0, 1.0, 4).reshape(4, 1)
+    for provider, exp in (
+        ("native_fd", Expansion(1, 0)),
+        ("native_fd2", Expansion(2, 0)),
+    ):
+
+        def lin(X, U, provider=provider, exp=exp):
+            e = linearize(problem, X, U, {}, exp, provider)
+            return e.fx, e.fu, e.fxx if exp.dynamics_order == 2 else e.fx
+
+        batch = jax.jit(jax.vmap(lin, in_axes=(0, None)))(X, U)
+        one = jax.jit(lin)
+        for i in range(X.shape[0]):
+            row = one(X[i], U)
+            for b, r in zip(batch, row, strict=True):
+                np.testing.assert_array_equal(np.asarray(b)[i], np.asarray(r))

@@ -120,6 +120,21 @@ def _mjx_autodiff(problem, X, U, ts, params, order, batch_size):
     return jax.lax.map(lambda a: d(*a), (X, U, ts), batch_size=batch_size)
 
 
+def _points(X, U):
+    """``(lead, X [P, n], U [P, m])``: the host's points, one row each.
+
+    ``vmap_method="expand_dims"`` hands an argument that is not batched with
+    size-1 leading axes (a batch solver's shared ``U0`` beside its batched
+    states): both are broadcast to their common leading shape ``lead``, which
+    is also the callback's result shape."""
+    X = np.asarray(X, np.float64)
+    U = np.asarray(U, np.float64)
+    lead = np.broadcast_shapes(X.shape[:-1], U.shape[:-1])
+    X = np.broadcast_to(X, lead + X.shape[-1:])
+    U = np.broadcast_to(U, lead + U.shape[-1:])
+    return lead, X.reshape(-1, X.shape[-1]), U.reshape(-1, U.shape[-1])
+
+
 def _native_fd_host(model, eps):
     """Host function ``(X [..., n], U [..., m]) -> (A, B)`` by
     ``mjd_transitionFD`` at each point, in order, on an ``MjData`` reused
@@ -133,10 +148,8 @@ def _native_fd_host(model, eps):
     idle = []  # MjData not in use (list.pop / append are atomic)
 
     def host(X, U):
-        X = np.asarray(X, np.float64)
-        U = np.asarray(U, np.float64)
-        lead, n, m = X.shape[:-1], X.shape[-1], U.shape[-1]
-        Xf, Uf = X.reshape(-1, n), U.reshape(-1, m)
+        lead, Xf, Uf = _points(X, U)
+        n, m = Xf.shape[-1], Uf.shape[-1]
         A = np.zeros((Xf.shape[0], n, n))
         B = np.zeros((Xf.shape[0], n, m))
         try:
@@ -244,10 +257,8 @@ def _native_fd2_host(model, eps, outer):
         return (Ap - Am) / (2 * outer), (Bp - Bm) / (2 * outer)
 
     def host(X, U):
-        X = np.asarray(X, np.float64)
-        U = np.asarray(U, np.float64)
-        lead, n, m = X.shape[:-1], X.shape[-1], U.shape[-1]
-        Xf, Uf = X.reshape(-1, n), U.reshape(-1, m)
+        lead, Xf, Uf = _points(X, U)
+        n, m = Xf.shape[-1], Uf.shape[-1]
         N = Xf.shape[0]
         A, B = np.zeros((N, n, n)), np.zeros((N, n, m))
         fxx, fxu = np.zeros((N, n, n, n)), np.zeros((N, n, n, m))
@@ -311,9 +322,7 @@ def _rebuild(make, steps):
     return factory
 
 
-register_host_function(
-    "native_fd", _rebuild(native_fd_host, lambda: {"eps": FD_EPS})
-)
+register_host_function("native_fd", _rebuild(native_fd_host, lambda: {"eps": FD_EPS}))
 register_host_function(
     "native_fd2",
     _rebuild(native_fd2_host, lambda: {"eps": FD2_EPS, "outer": FD2_OUTER_EPS}),
