@@ -1,6 +1,7 @@
 """iLQR / iLQG / DDP / SDDP on pure-JAX problems: analytic references (float64)."""
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
@@ -425,14 +426,19 @@ def test_newton_weight_zero_is_the_gauss_newton_pass_and_one_the_full_one():
     ]
 
     def bwd(problem, params, X, U, expansion, **kw):
-        lin = linearize(problem, X, U, params, expansion)
-        inf = jnp.full(problem.n_control, jnp.inf)
-        return backward_pass(lin, U, 0.1, 0.0, -inf, inf, U, expansion, **kw)
+        def expand_and_pass(params, X, U, kw):
+            lin = linearize(problem, X, U, params, expansion)
+            inf = jnp.full(problem.n_control, jnp.inf)
+            return backward_pass(lin, U, 0.1, 0.0, -inf, inf, U, expansion, **kw)
+
+        # compiled: op by op, the six passes took most of the test's time
+        return jax.jit(expand_and_pass)(params, X, U, kw)
 
     for problem, params, x0, full in cases:
         gauss_newton = Expansion(1, min(full.noise_order, 1))
         U = 0.3 * jnp.ones((problem.horizon, problem.n_control))
-        args = (problem, params, rollout(problem, x0, U, params), U)
+        X = jax.jit(functools.partial(rollout, problem))(x0, U, params)
+        args = (problem, params, X, U)
         a = bwd(*args, full, newton=jnp.zeros(()))
         b = bwd(*args, gauss_newton)
         np.testing.assert_allclose(a.k, b.k, rtol=1e-12, atol=1e-14)
