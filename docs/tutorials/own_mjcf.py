@@ -113,6 +113,36 @@ hand_pos = jax.jit(lambda q: mjcf.site_pos(model, mjcf.kinematics(model, q), "ha
 print("hand at rest:", np.asarray(hand_pos(jnp.zeros(model.nq))))
 
 # %% [markdown]
+# The solvers differentiate the cost twice at every step, and a term with a
+# zero weight is differentiated all the same. `mjcf.cost`'s running term reads
+# the kinematics for targets along the way (`target_weight`, 0 by default:
+# here the hand must be at the target at the end only); this task's running
+# term is then the torque and velocity penalty alone: the same number without
+# the kinematics, whose second derivatives the solvers below then compile for
+# the terminal term only. The terminal term keeps `mjcf.cost`'s, through MJX
+# kinematics:
+
+# %%
+nq, nv = model.nq, model.nv
+
+
+def running(x, u, t, p):
+    """``mjcf.cost``'s running term at ``target_weight = 0``: no kinematics."""
+    qd = x[nq : nq + nv]
+    return 0.5 * (jnp.sum(p["r"] * u**2) + p["w_v"] * qd @ qd)
+
+
+rng = np.random.default_rng(0)
+xs = rng.normal(size=(5, mjcf.n_state(model)))
+us = rng.normal(size=(5, model.nu))
+both = [jax.jit(jax.vmap(f, (0, 0, None, None))) for f in (cost.running, running)]
+print(
+    "max |mjcf.cost running - torques only| at 5 random states:",
+    np.max(np.abs(np.subtract(*(f(xs, us, 0, cost.params) for f in both)))),
+)
+cost = cost._replace(running=running)
+
+# %% [markdown]
 # ## iLQG
 #
 # iLQG (thesis Table 8.1) takes a noise model `F(x, u)`: here a torque noise
@@ -127,8 +157,6 @@ print("hand at rest:", np.asarray(hand_pos(jnp.zeros(model.nq))))
 # %%
 T = 80  # 0.8 s
 x0 = mjcf.initial_state(model)
-nq = model.nq
-
 
 rest = mujoco.MjData(model)  # the inverse inertia at rest (held fixed: a sketch)
 mujoco.mj_forward(model, rest)
