@@ -30,34 +30,6 @@ from pijax.trajopt import (
 )
 
 
-def test_vmap_over_start_states_matches_single_solves():
-    task = unicycle(horizon=20)
-    solver = make_solver(task.problem, SolverConfig(variant="ilqr"))
-    X0 = jnp.array(
-        [[-1.0, -1.0, 1.0], [0.5, 0.2, -0.4], [1.0, 0.0, 0.0], [0.1, -0.8, 2.5],
-         [-0.3, 0.9, -2.0]]
-    )  # fmt: skip
-    U0, sp = jnp.zeros((20, 2)), solver_params()
-    batch = jax.vmap(solver, in_axes=(0, None, None, None))(X0, U0, task.params, sp)
-    for i in range(5):
-        single = solver(X0[i], U0, task.params, sp)
-        np.testing.assert_allclose(batch.U[i], single.U, atol=1e-10)
-        assert int(batch.iterations[i]) == int(single.iterations)
-    assert np.all(np.asarray(batch.status) == CONVERGED)
-    assert len(set(np.asarray(batch.iterations).tolist())) > 2  # regroups happen
-    # each problem only as long as it needs (regrouped when the batch can
-    # shrink, 5 -> 4 -> 2 -> 1 with padding copies, or every 2 trips):
-    # the same solutions
-    for chunk in (None, 2):
-        compact = make_batch_solver(task.problem, SolverConfig("ilqr"), chunk=chunk)
-        out = compact(X0, U0, task.params, sp)
-        np.testing.assert_allclose(out.U, batch.U, atol=1e-9)
-        np.testing.assert_allclose(out.cost, batch.cost, rtol=1e-12)
-        assert np.all(np.asarray(out.status) == CONVERGED)
-        its = np.asarray(out.iterations) - np.asarray(batch.iterations)
-        assert np.abs(its).max() <= 1
-
-
 def _first_pass_ok(problem, x0, U0, params, expansion, mu=0.0) -> bool:
     """Whether the backward pass at the roll-out of ``U0`` from ``x0`` finds
     every ``Q_uu + mu I`` positive definite (a test's precondition), in one
@@ -88,6 +60,30 @@ def _four_unicycle_starts(variant):
     singles = [solver(X0[i], U0, params, sp) for i in range(4)]
     batch = make_batch_solver(p, SolverConfig(variant))(X0, U0, params, sp)
     return p, params, X0, U0, sp, solver, singles, batch
+
+
+def test_vmap_over_start_states_matches_single_solves():
+    """``vmap`` of the solver and the batch solver (regrouped when the batch
+    can shrink, or every 2 trips) give each start's own solve."""
+    # the four starts of the batch tests below, compiled once for all of them
+    # (their iLQR solves take 8, 12, 17 and 11 iterations: regroups happen)
+    p, params, X0, U0, sp, solver, singles, compact = _four_unicycle_starts("ilqr")
+    batch = jax.vmap(solver, in_axes=(0, None, None, None))(X0, U0, params, sp)
+    for i in range(4):
+        single = singles[i]
+        np.testing.assert_allclose(batch.U[i], single.U, atol=1e-10)
+        assert int(batch.iterations[i]) == int(single.iterations)
+    assert np.all(np.asarray(batch.status) == CONVERGED)
+    assert len(set(np.asarray(batch.iterations).tolist())) > 2  # regroups happen
+    # each problem only as long as it needs (4 -> 2 -> 1 with padding copies,
+    # or every 2 trips): the same solutions
+    chunked = make_batch_solver(p, SolverConfig("ilqr"), chunk=2)
+    for out in (compact, chunked(X0, U0, params, sp)):
+        np.testing.assert_allclose(out.U, batch.U, atol=1e-9)
+        np.testing.assert_allclose(out.cost, batch.cost, rtol=1e-12)
+        assert np.all(np.asarray(out.status) == CONVERGED)
+        its = np.asarray(out.iterations) - np.asarray(batch.iterations)
+        assert np.abs(its).max() <= 1
 
 
 def test_batched_ddp_regularisation_matches_single_solves():
