@@ -161,9 +161,11 @@ def test_sddp_q_terms_are_exact_derivatives_of_the_expected_cost_to_go():
         noise = 0.5 * jnp.einsum("ip,ij,jp->", c_z, S, c_z)
         return 0.5 * z @ z + Vx @ dx + 0.5 * dx @ S @ dx + noise
 
-    J = jax.jacfwd(f)(z0)
-    Hf = jax.hessian(f)(z0)
-    dc, Hc = jax.jacfwd(c)(z0), jax.hessian(c)(z0)
+    # compiled, one program each: op by op the derivatives took most of the time
+    J, Hf, dc, Hc = jax.jit(
+        lambda z: (jax.jacfwd(f)(z), jax.hessian(f)(z), jax.jacfwd(c)(z),
+                   jax.hessian(c)(z))
+    )(z0)  # fmt: skip
     lin = Linearization(
         fx=J[:, :n],
         fu=J[:, n:],
@@ -184,14 +186,15 @@ def test_sddp_q_terms_are_exact_derivatives_of_the_expected_cost_to_go():
         hx=None,
         hxx=None,
     )
-    Qx, Qu, Qxx, Qux, Quu = q_terms(lin, Vx, S, Expansion(2, 2))
-    g, H = jax.grad(expected_q)(z0), jax.hessian(expected_q)(z0)
+    terms = jax.jit(q_terms, static_argnums=3)
+    Qx, Qu, Qxx, Qux, Quu = terms(lin, Vx, S, Expansion(2, 2))
+    g, H = jax.jit(lambda z: (jax.grad(expected_q)(z), jax.hessian(expected_q)(z)))(z0)
     np.testing.assert_allclose(jnp.concatenate([Qx, Qu]), g, atol=1e-10)
     np.testing.assert_allclose(Qxx, H[:n, :n], atol=1e-10)
     np.testing.assert_allclose(Qux, H[n:, :n], atol=1e-10)
     np.testing.assert_allclose(Quu, H[n:, n:], atol=1e-10)
     # iLQG keeps the first-order noise terms only (eqs 8.6-8.7), so it differs
-    _, _, _, _, Quu1 = q_terms(lin, Vx, S, Expansion(1, 1))
+    _, _, _, _, Quu1 = terms(lin, Vx, S, Expansion(1, 1))
     assert not np.allclose(Quu1, Quu, atol=1e-3)
 
 
