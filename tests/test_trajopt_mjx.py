@@ -41,15 +41,15 @@ def test_mjx_autodiff_matches_native_fd_and_the_pure_jax_twin():
         X, U = _random_trajectory(task, T, seed)
         problem, params = task.problem, task.params
         a = _jit_linearize(problem, e, "mjx_autodiff")(X, U, params)
-        b = linearize(problem, X, U, params, e, "native_fd")
+        b = _jit_linearize(problem, e, "native_fd")(X, U, params)
         np.testing.assert_allclose(a.fx, b.fx, atol=1e-6, err_msg=task.name)
         np.testing.assert_allclose(a.fu, b.fu, atol=1e-6, err_msg=task.name)
         assert np.max(np.abs(np.asarray(a.fx) - np.eye(a.fx.shape[-1]))) > 1e-3
     # the pure-JAX pendulum is the same step, so plain autodiff agrees too
     mjx_task, jax_task = pendulum(horizon=T), pendulum(horizon=T, dynamics="jax")
     X, U = _random_trajectory(mjx_task, T, 2)
-    ref = linearize(jax_task.problem, X, U, jax_task.params, e, "autodiff")
-    fd = linearize(mjx_task.problem, X, U, mjx_task.params, e, "native_fd")
+    ref = _jit_linearize(jax_task.problem, e, "autodiff")(X, U, jax_task.params)
+    fd = _jit_linearize(mjx_task.problem, e, "native_fd")(X, U, mjx_task.params)
     np.testing.assert_allclose(ref.fx, fd.fx, atol=1e-6)
     np.testing.assert_allclose(ref.fu, fd.fu, atol=1e-6)
     # compiled: an MJX step op by op dispatches (and compiles) each op alone
