@@ -84,11 +84,12 @@ def test_viapoint_1dof_optimum_passes_through_g(preset, passes):
     """
     task = kinematic.viapoint_1dof(kinematic.DMPTaskSettings(preset=preset))
     f = lambda th: noiseless_cost(task, th)
+    grad = jax.jit(jax.grad(f))  # compiled: op by op the roll-outs dominated
     th0 = task.theta_min_jerk
-    H = jax.hessian(f)(th0).reshape(10, 10)
-    g = jax.grad(f)(th0).reshape(-1)
+    H = jax.jit(jax.hessian(f))(th0).reshape(10, 10)
+    g = grad(th0).reshape(-1)
     th = th0 - jnp.linalg.solve(H, g).reshape(th0.shape)
-    grad_rel = jnp.linalg.norm(jax.grad(f)(th)) / jnp.linalg.norm(g)
+    grad_rel = jnp.linalg.norm(grad(th)) / jnp.linalg.norm(g)
     assert float(grad_rel) < 1e-8
     y300 = float(task.trajectory(th).y[30, 0])
     if passes:
