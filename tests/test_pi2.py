@@ -216,19 +216,21 @@ def test_elite_reuse_keeps_the_best_rollouts(structured):
     state = L.init(
         jax.random.PRNGKey(9), task.initial_theta(jax.random.PRNGKey(9)), params
     )
-    state, samples = L.ask(state, params)
-    batch = learner_lib.make_batch(task, samples)
+    # compiled: op by op the roll-outs of the two batches dominated the time
+    make_batch = jax.jit(functools.partial(learner_lib.make_batch, task))
+    state, samples = jax.jit(L.ask)(state, params)
+    batch = make_batch(samples)
     assert batch.cost.shape[0] == 9  # 6 new + 3 reused
-    new_state, _ = L.tell(state, params, batch)
+    new_state, _ = jax.jit(L.tell)(state, params, batch)
     kept = np.sort(np.asarray(batch.cost))[:3]
     elite = new_state.elite
     if isinstance(elite, learner_lib.HeldNoise):  # the fast path keeps held draws
-        recomputed = learner_lib.make_batch(
-            task, learner_lib.Samples(None, None, elite, samples.pattern)
+        recomputed = make_batch(
+            learner_lib.Samples(None, None, elite, samples.pattern)
         ).cost
     else:
-        recomputed = learner_lib.make_batch(
-            task, learner_lib.Samples(elite, elite - new_state.theta)
+        recomputed = make_batch(
+            learner_lib.Samples(elite, elite - new_state.theta)
         ).cost
     np.testing.assert_allclose(np.sort(np.asarray(recomputed)), kept, rtol=1e-12)
     if structured:  # and learning with reuse works (the default path)
