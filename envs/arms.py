@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import jax
@@ -190,6 +191,13 @@ class ArmTask:
                 f"{name}: dt={settings.dt} must equal the model timestep "
                 f"{self.model.opt.timestep} (one physics step per servo step)"
             )
+        gains = {"k_min": k_min, "k_max": k_max, "init_gains": init_gains}
+        for label, v in gains.items():
+            if np.shape(v) not in ((), (J,)):
+                raise ValueError(
+                    f"{name}: {label} must be a number or {J} numbers (one per "
+                    f"joint), got shape {list(np.shape(v))}"
+                )
         self.k_min = np.broadcast_to(np.asarray(k_min, float), (J,)).copy()
         self.k_max = np.broadcast_to(np.asarray(k_max, float), (J,)).copy()
         self.init_gains = np.broadcast_to(np.asarray(init_gains, float), (J,)).copy()
@@ -429,15 +437,15 @@ def door_metrics(task: ArmTask, d: dict) -> dict:
 
 def arm3_waypoints(
     settings: ArmSettings = ArmSettings(),
-    q_start=(0.0, 0.3, 2.0),
-    q_goal=(-0.6, 0.8, 1.4),
-    via_times=(0.4, 0.8, 1.2),
-    via_angles=(-0.2, 0.4, 1.5),
+    q_start: Sequence[float] = (0.0, 0.3, 2.0),
+    q_goal: Sequence[float] = (-0.6, 0.8, 1.4),
+    via_times: tuple[float, float, float] = (0.4, 0.8, 1.2),
+    via_angles: tuple[float, float, float] = (-0.2, 0.4, 1.5),
     init_gain: float = 6.0,
     k_min: float = 1.0,
     k_max: float = 30.0,
     w_int: float = 2000.0,
-    control_weight=None,
+    control_weight: float | None = None,
 ) -> ArmTask:
     """3-DOF Phantom-like arm through joint-space way-points (thesis 6.6.1).
 
@@ -474,15 +482,15 @@ def arm3_waypoints(
 
 def arm6_waypoint(
     settings: ArmSettings = ArmSettings(duration=1.0),
-    q_start=(-0.2, 0.6, 0.0, -0.6, 0.0, 0.8),
-    q_goal=(1.0, 1.5, 0.0, -0.9, 0.0, 1.2),
-    via=(0.7, 0.3, 0.1),
+    q_start: Sequence[float] = (-0.2, 0.6, 0.0, -0.6, 0.0, 0.8),
+    q_goal: Sequence[float] = (1.0, 1.5, 0.0, -0.9, 0.0, 1.2),
+    via: tuple[float, float, float] = (0.7, 0.3, 0.1),
     via_time: float = 0.5,
-    init_gains=(60.0, 60.0, 60.0, 60.0, 25.0, 6.0),
-    k_min=(6.0, 6.0, 6.0, 6.0, 2.5, 0.6),
-    k_max=(300.0, 300.0, 300.0, 300.0, 125.0, 30.0),
+    init_gains: float | Sequence[float] = (60.0, 60.0, 60.0, 60.0, 25.0, 6.0),
+    k_min: float | Sequence[float] = (6.0, 6.0, 6.0, 6.0, 2.5, 0.6),
+    k_max: float | Sequence[float] = (300.0, 300.0, 300.0, 300.0, 125.0, 30.0),
     w_int: float = 2000.0,
-    control_weight=None,
+    control_weight: float | None = None,
 ) -> ArmTask:
     """6-DOF KUKA-like arm, end effector through ``via`` at 0.5 s (6.6.2, eq. 6.39).
 
@@ -522,14 +530,14 @@ DOOR_DEFAULT_GAINS = (300.0, 300.0, 150.0, 150.0, 50.0, 50.0, 50.0)
 
 def door(
     settings: ArmSettings = ArmSettings(),
-    q_start=(0.0, 0.0, 0.0, 1.5708, 0.0, 0.0, 0.0),
-    q_goal=(0.8, 0.0, 0.0, 0.7, 0.0, 0.0, 0.0),
-    default_gains=DOOR_DEFAULT_GAINS,
+    q_start: Sequence[float] = (0.0, 0.0, 0.0, 1.5708, 0.0, 0.0, 0.0),
+    q_goal: Sequence[float] = (0.8, 0.0, 0.0, 0.7, 0.0, 0.0, 0.0),
+    default_gains: Sequence[float] = DOOR_DEFAULT_GAINS,
     gain_fraction: float = 0.1,
     k_min: float = 5.0,
     psi_max: float = 0.3,
     w_door: float = 1e4,
-    control_weight=None,
+    control_weight: float | None = None,
 ) -> ArmTask:
     """7-DOF arm pushing open a door with friction (thesis 6.7.1).
 
@@ -538,7 +546,7 @@ def door(
     """
     J = 7
     N = settings.dmp_config(J).n_steps
-    default = np.asarray(default_gains, float)
+    default = _validate.vector("default_gains", default_gains, J, "joint")
     init = np.maximum(gain_fraction * default, k_min)
 
     def cost(sim: ArmSim):

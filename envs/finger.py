@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import jax
@@ -283,8 +284,8 @@ class FingerTask(TrajOptTask):
 
 def finger(
     movement: str = "flex",
-    moment_arms: Any = "A",
-    max_forces: Any = None,
+    moment_arms: str | Sequence[Sequence[float]] = "A",
+    max_forces: Sequence[float] | None = None,
     gravity: bool = False,
     joint_limits: bool = True,
     damping: float = DAMPING,

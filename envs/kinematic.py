@@ -350,7 +350,7 @@ def forward_kinematics(angles: jax.Array) -> jax.Array:
 def viapoint_ndof(
     settings: DMPTaskSettings = DMPTaskSettings(),
     dof: int = 10,
-    via=(0.5, 0.5),
+    via: tuple[float, float] = (0.5, 0.5),
     via_time: float = 0.3,
 ) -> DMPTask:
     """N-DOF planar via-point task, eqs 6.30-6.33."""

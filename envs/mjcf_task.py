@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -108,16 +109,16 @@ def mjcf_task(
     model: str | None = None,
     integrator: str | None = None,
     horizon: int = 100,
-    qpos0=None,
-    qvel0=None,
-    site_targets=None,
-    body_targets=None,
-    joint_targets=None,
-    control_weight=None,
-    velocity_weight=None,
-    target_weight=None,
-    terminal_weight=None,
-    terminal_velocity_weight=None,
+    qpos0: Sequence[float] | None = None,
+    qvel0: Sequence[float] | None = None,
+    site_targets: Mapping[str, tuple[float, float, float]] | None = None,
+    body_targets: Mapping[str, tuple[float, float, float]] | None = None,
+    joint_targets: Mapping[str, float] | None = None,
+    control_weight: float | None = None,
+    velocity_weight: float | None = None,
+    target_weight: float | None = None,
+    terminal_weight: float | None = None,
+    terminal_velocity_weight: float | None = None,
 ) -> MJCFTask:
     """``task=mjcf``: the model and cost of the module doc as a trajopt task."""
     m, targets, cost, x0 = _parts(**locals())

@@ -46,7 +46,7 @@ class RhythmicTaskSettings:
     beta_z: float = 6.25
     width: float = 2.5
     radius: float = 0.5
-    via: tuple = (0.0, 0.8)
+    via: tuple[float, float] = (0.0, 0.8)
     via_time: float = 0.25
     w_via: float = 1.0e4
     w_acc: float = 1.0e-3

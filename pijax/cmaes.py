@@ -34,6 +34,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from pijax import _validate
+from pijax.exploration import Noise
 from pijax.learner import THESIS_ROLLOUTS, Batch, Learner, Samples, build_learner
 from pijax.task import EpisodicTask
 
@@ -111,7 +112,10 @@ def check_noise(noise) -> np.ndarray:
 
 
 def cmaes_params(
-    config: CMAESConfig, task: EpisodicTask, noise=0.1, std_min: float = 1e-8
+    config: CMAESConfig,
+    task: EpisodicTask,
+    noise: Noise = 0.1,
+    std_min: float = 1e-8,
 ) -> CMAESParams:
     """evosax's default CMA-ES params for ``task``'s dimension and
     ``config``'s population.

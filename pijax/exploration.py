@@ -22,9 +22,15 @@ the geometric one, none) is :func:`anneal_factor`.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import jax
 import jax.numpy as jnp
 import numpy as np
+
+# An exploration std as a setting: one number, one per DOF or block ``[D]``,
+# or per block and basis function ``[D, B]`` (pijax._validate.per_block).
+Noise = float | Sequence[float] | Sequence[Sequence[float]]
 
 NOISE_MODES = ("active_basis", "constant", "per_step")
 HELD_MODES = ("active_basis", "constant")  # noise held per basis function

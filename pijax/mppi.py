@@ -26,6 +26,7 @@ do; 0 switches it off.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import jax
@@ -88,7 +89,9 @@ class MPPIParams(NamedTuple):
     h: jax.Array = jnp.asarray(0.0)
 
 
-def mppi_params(noise, lam=1.0, ess=0.0, h=0.0) -> MPPIParams:
+def mppi_params(
+    noise: float | Sequence[float], lam: float = 1.0, ess: float = 0.0, h: float = 0.0
+) -> MPPIParams:
     """Validated :class:`MPPIParams` (NumPy checks: nothing is compiled)."""
     noise_np = np.atleast_1d(np.asarray(noise, float))
     if not np.all(np.isfinite(noise_np) & (noise_np > 0)):

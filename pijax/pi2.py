@@ -59,6 +59,7 @@ from pijax.exploration import (
     ANNEAL_SCHEDULES,
     HELD_MODES,
     NOISE_MODES,
+    Noise,
     anneal_factor,
     make_held_sampler,
     make_sampler,
@@ -146,7 +147,12 @@ class PI2Params(NamedTuple):
 
 
 def pi2_params(
-    noise=0.1, h=THESIS_H, decay=1.0, floor=0.1, updates=1000, task=None
+    noise: Noise = 0.1,
+    h: float = THESIS_H,
+    decay: float = 1.0,
+    floor: float = 0.1,
+    updates: int = 1000,
+    task: EpisodicTask | None = None,
 ) -> PI2Params:
     """Build :class:`PI2Params`, refusing impossible values before any work
     (``noise``'s shape against ``task``'s DOF and basis when given).

@@ -40,6 +40,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from pijax import _validate
+from pijax.exploration import Noise
 from pijax.learner import THESIS_ROLLOUTS, Batch, Learner, Samples, build_learner
 from pijax.pi2 import THESIS_H, path_costs, pi2_delta, pi2_weights
 from pijax.task import EpisodicTask, constant_basis
@@ -100,13 +101,13 @@ class CovarParams(NamedTuple):
 
 
 def covar_params(
-    noise=0.1,
-    h=THESIS_H,
-    covar_lr=1.0,
-    lower_relative=0.01,
-    lower_absolute=1e-12,
-    upper_absolute=float("inf"),
-    task=None,
+    noise: Noise = 0.1,
+    h: float = THESIS_H,
+    covar_lr: float = 1.0,
+    lower_relative: float = 0.01,
+    lower_absolute: float = 1e-12,
+    upper_absolute: float = float("inf"),
+    task: EpisodicTask | None = None,
 ) -> CovarParams:
     """Build :class:`CovarParams`, refusing impossible values before any work
     (``noise``'s shape against ``task``'s DOF and basis when given).

@@ -101,7 +101,7 @@ MAX_CONDITION = 1e6
 
 
 # Updates of ``solve`` unless told (each draws ``n_samples`` trajectories).
-ITERATIONS = 100
+ITERATIONS: int = 100
 
 
 @dataclasses.dataclass(frozen=True)
@@ -188,7 +188,12 @@ class PIControlParams(NamedTuple):
 
 
 def pi_control_params(
-    lam, gamma=float("inf"), h=0.0, ess=0.0, decay=1.0, cov_rate=0.0
+    lam: float,
+    gamma: float = float("inf"),
+    h: float = 0.0,
+    ess: float = 0.0,
+    decay: float = 1.0,
+    cov_rate: float = 0.0,
 ) -> PIControlParams:
     """Validated :class:`PIControlParams` (NumPy checks: nothing is compiled)."""
     if not (np.isfinite(lam) and lam > 0):

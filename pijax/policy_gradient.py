@@ -73,6 +73,7 @@ from pijax import _validate
 from pijax.exploration import (
     HELD_MODES,
     NOISE_MODES,
+    Noise,
     annealed_sigma,
     make_held_sampler,
     make_sampler,
@@ -188,7 +189,11 @@ def _check_positive(algo: str, name: str, value, allow_zero: bool = False):
 
 
 def pg_params(
-    noise=0.1, lr=1e-7, decay=1.0, algo: str = "policy gradient", task=None
+    noise: Noise = 0.1,
+    lr: float = 1e-7,
+    decay: float = 1.0,
+    algo: str = "policy gradient",
+    task: EpisodicTask | None = None,
 ) -> PGParams:
     """Build :class:`PGParams`, refusing impossible values before any work
     (``noise``'s shape against ``task``'s DOF and basis when given).

@@ -32,7 +32,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from pijax import _validate
-from pijax.exploration import NOISE_MODES, annealed_sigma, make_sampler
+from pijax.exploration import NOISE_MODES, Noise, annealed_sigma, make_sampler
 from pijax.learner import THESIS_ROLLOUTS, Batch, Learner, Samples, build_learner
 from pijax.policy_gradient import noise_onset, perturbation
 from pijax.task import EpisodicTask
@@ -81,7 +81,12 @@ class PoWERParams(NamedTuple):
     decay: jax.Array = jnp.asarray(1.0)
 
 
-def power_params(noise=0.1, lam=1e4, decay=1.0, task=None) -> PoWERParams:
+def power_params(
+    noise: Noise = 0.1,
+    lam: float = 1e4,
+    decay: float = 1.0,
+    task: EpisodicTask | None = None,
+) -> PoWERParams:
     """Build :class:`PoWERParams`, refusing impossible values before any work
     (``noise``'s shape against ``task``'s DOF and basis when given).
 

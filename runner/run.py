@@ -52,14 +52,13 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict  # noqa: E402
 from pijax.runner import grid, io, policy_search, rundir, trajopt
+from pijax.runner.check import FREE_ROOT_KEYS  # noqa: F401  (for callers of run)
 from pijax.runner.job import (  # the checked objects; names kept for callers of run
     CONFIGS,
     EXIT_ALL_NAN,
     EXIT_BAD_INPUT,
     EXIT_DIVERGED,
     EXIT_INTERRUPTED,
-    FREE_ROOT_KEYS,  # noqa: F401
-    _group_file,  # noqa: F401
     _one_line,
     _plain,
     _set_precision,
@@ -71,6 +70,7 @@ from pijax.runner.job import (  # the checked objects; names kept for callers of
 )
 from pijax.runner.policy_search import Interrupted
 from pijax.runner.registry import ALGORITHMS, get_algorithm
+from pijax.runner.schema import group_file as _group_file  # noqa: F401  (tests)
 
 import pijax  # first: sets XLA_FLAGS before any JAX computation
 from pijax import envs

@@ -66,21 +66,46 @@ ALGO_BASES = {
 
 # U of PI2's linear noise annealing: the run's own length
 _RUN_LENGTH = {"updates": "${updates}"}
+
+
+@dataclasses.dataclass(frozen=True)
+class SolverKeys:
+    """The runner's keys of the model-based solvers (:mod:`pijax.runner.trajopt`)."""
+
+    # precision of a model-based solve: float64 as crocoddyl (the root
+    # x64=true also gives float64); in float32 iLQR stalls above the
+    # swing-ups' optima (README, DDP family)
+    x64: bool = True
+    # fddp's initial state trajectory (pijax.runner.trajopt.INIT_STATES): its
+    # own file states it (configs/algo/fddp.yaml), so the base node does not
+    init_states: str | None = dataclasses.field(default=None, metadata={"base": False})
+
+
+@dataclasses.dataclass(frozen=True)
+class MPPIKeys:
+    """The runner's keys of closed-loop MPPI (:mod:`pijax.runner.pi_control`)."""
+
+    horizon: int = 50  # planning horizon (control steps)
+    steps: int | None = None  # closed-loop steps (null: the task's horizon)
+
+
+# The runner's keys of a base beside the library's settings, with their types
+# (pijax.runner.check reads them) and defaults.
+RUNNER_TYPES = {"solver": SolverKeys, "mppi": MPPIKeys}
+
+
+def _base_keys(cls) -> dict:
+    fields = dataclasses.fields(cls)
+    return {f.name: f.default for f in fields if f.metadata.get("base", True)}
+
+
 # The runner's keys of each algorithm base, with their defaults (not library
 # settings). Task bases have none: a task file's runner keys (``updates``,
 # the thesis's run length) are its own.
 RUNNER_KEYS = {
-    "solver": {
-        # precision of a model-based solve: float64 as crocoddyl (the root
-        # x64=true also gives float64); in float32 iLQR stalls above the
-        # swing-ups' optima (README, DDP family)
-        "x64": True,
-    },
+    "solver": _base_keys(SolverKeys),
     "pi_control": {},
-    "mppi": {
-        "horizon": 50,  # planning horizon (control steps)
-        "steps": None,  # closed-loop steps (null: the task's horizon)
-    },
+    "mppi": _base_keys(MPPIKeys),
     "pi2": _RUN_LENGTH,
     "pi2_literal": _RUN_LENGTH,
     "pi2_cma": {},
@@ -275,6 +300,22 @@ def path(base: str) -> pathlib.Path:
     if base.startswith("task/"):
         return CONFIGS / "task" / f"_{base.removeprefix('task/')}.yaml"
     return ALGO_DIR / f"_{base}.yaml"
+
+
+def group_file(path: pathlib.Path):
+    """A group's config file (``configs/algo/pi2.yaml``) merged over the base
+    nodes its defaults list names in its own group (``_pi2``): its keys as
+    written, before the root config's tuned files and overrides. Entries that
+    choose another group's option (a task's ``override /algo...``) add no keys."""
+    from omegaconf import OmegaConf  # lazy: this module's tables need none of it
+
+    cfg = OmegaConf.load(path)
+    entries = cfg.pop("defaults", None) or []
+    merged = OmegaConf.create()
+    for entry in entries:
+        if isinstance(entry, str) and entry != "_self_":
+            merged = OmegaConf.merge(merged, group_file(path.parent / f"{entry}.yaml"))
+    return OmegaConf.merge(merged, cfg)
 
 
 def stale() -> list[str]:

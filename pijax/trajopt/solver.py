@@ -86,7 +86,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import jax
@@ -326,15 +326,15 @@ def _number(name, value, low, high, low_open, high_open, text):
 
 
 def solver_params(
-    mu_init=0.0,
-    mu_min=1e-6,
-    mu_max=1e10,
-    mu_factor=1.6,
-    eig_lambda=1e-6,
-    alphas=None,
-    accept_ratio=0.1,
-    tol_fun=None,
-    tol_grad=None,
+    mu_init: float = 0.0,
+    mu_min: float = 1e-6,
+    mu_max: float = 1e10,
+    mu_factor: float = 1.6,
+    eig_lambda: float = 1e-6,
+    alphas: Sequence[float] | None = None,
+    accept_ratio: float = 0.1,
+    tol_fun: float | None = None,
+    tol_grad: float | None = None,
 ) -> SolverParams:
     """Validate and build :class:`SolverParams`.
 
