@@ -35,6 +35,7 @@ import inspect
 import math
 import types
 import typing
+from dataclasses import MISSING
 from typing import Any
 
 from pijax.runner import schema
@@ -108,38 +109,13 @@ NODE_KEYS = {
 # ------------------------------------------------------------ the key types
 
 
-def _parameters(src) -> list[tuple[str, object, object]]:
-    """``(name, annotation, default)`` of every setting of a library object (a
-    dataclass, a dataclass instance, a function, a module's ITERATIONS)."""
-    if inspect.ismodule(src):  # pijax.pi_control.ITERATIONS
-        hints = typing.get_type_hints(src)
-        return [("iterations", hints.get("ITERATIONS"), src.ITERATIONS)]
-    cls = src if isinstance(src, type) or not dataclasses.is_dataclass(src) else None
-    hints = typing.get_type_hints(cls or type(src))
-    if dataclasses.is_dataclass(src):
-        return [
-            (
-                f.name,
-                hints.get(f.name),
-                getattr(src, f.name) if cls is None else f.default,
-            )
-            for f in dataclasses.fields(src)
-        ]
-    params = inspect.signature(src).parameters.values()
-    return [
-        (p.name, hints.get(p.name), p.default)
-        for p in params
-        if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
-    ]
-
-
 def unannotated(base: str) -> list[str]:
     """Settings of ``base``'s library objects that state no type."""
     sources, skip, _ = schema._sources(base)
     return [
         f"{getattr(src, '__qualname__', type(src).__qualname__)}.{name}"
         for src in sources
-        for name, tp, _ in _parameters(src)
+        for name, tp, _ in schema.settings_of(src)
         if name not in skip and tp is None
     ]
 
@@ -152,7 +128,7 @@ def key_types(base: str) -> dict[str, object]:
     sources, skip, _ = schema._sources(base)
     out: dict[str, object] = {}
     for src in sources:
-        for name, tp, default in _parameters(src):
+        for name, tp, default in schema.settings_of(src):
             if name in skip:
                 continue
             if tp is None:
@@ -172,8 +148,8 @@ def required(base: str) -> set[str]:
     sources, skip, _ = schema._sources(base)
     keys = set(schema.node(base))
     for src in sources:
-        for name, _, default in _parameters(src):
-            if name not in skip and default is inspect.Parameter.empty:
+        for name, _, default in schema.settings_of(src):
+            if name not in skip and default in (inspect.Parameter.empty, MISSING):
                 keys.add(schema.RENAMES.get(name, name))
     return keys
 
@@ -219,6 +195,20 @@ def _plural(tp) -> str:
     return f"({one}) values"
 
 
+def _number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+# What each scalar type accepts (a float also takes an integer, as a float).
+_SCALARS = {
+    bool: lambda v: isinstance(v, bool),
+    int: lambda v: _number(v) and isinstance(v, int) and abs(v) < INT32,
+    float: _number,
+    str: lambda v: isinstance(v, str),
+    type(None): lambda v: v is None,
+}
+
+
 class _Mismatch(Exception):
     """``value`` is not of the type (the caller names the key)."""
 
@@ -235,30 +225,10 @@ def _convert(value, tp, key: str):
             except _Mismatch:
                 continue
         raise _Mismatch
-    if tp is type(None):
-        if value is None:
-            return None
-        raise _Mismatch
-    if tp is bool:
-        if isinstance(value, bool):
-            return value
-        raise _Mismatch
-    if tp is int:
-        if (
-            isinstance(value, int)
-            and not isinstance(value, bool)
-            and abs(value) < INT32
-        ):
-            return value
-        raise _Mismatch
-    if tp is float:
-        if isinstance(value, int | float) and not isinstance(value, bool):
-            return float(value)
-        raise _Mismatch
-    if tp is str:
-        if isinstance(value, str):
-            return value
-        raise _Mismatch
+    if tp in _SCALARS:
+        if not _SCALARS[tp](value):
+            raise _Mismatch
+        return float(value) if tp is float else value
     if origin in (tuple, list, cabc.Sequence):
         if not isinstance(value, list) or not value:
             raise _Mismatch
@@ -324,15 +294,11 @@ def check_node(prefix: str, node: dict, types_: dict, needed: set[str]) -> dict:
     return out
 
 
-def _root_needed() -> set[str]:
-    return {f.name for f in dataclasses.fields(RootConfig)}
-
-
 def check_root(cfg: dict) -> dict:
     """The root keys (types, then :class:`RootConfig`'s ranges)."""
     hints = typing.get_type_hints(RootConfig)
     root = {k: v for k, v in cfg.items() if k not in ("task", "algo", *FREE_ROOT_KEYS)}
-    root = check_node("", root, hints, _root_needed())
+    root = check_node("", root, hints, {f.name for f in dataclasses.fields(RootConfig)})
     RootConfig(**{**root, "debug": Debug(**root["debug"])})
     return root
 

@@ -31,6 +31,7 @@ import json
 import math
 import pathlib
 import sys
+import typing
 
 CONFIGS = pathlib.Path(__file__).resolve().parents[1] / "configs"
 ALGO_DIR = CONFIGS / "algo"
@@ -210,19 +211,37 @@ def _plain_default(value):
     return value
 
 
-def _items(src) -> list[tuple[str, object]]:
-    """``(name, default)`` of a dataclass's fields, a dataclass instance's
-    values or a function's arguments with a default."""
+def settings_of(src) -> list[tuple[str, object, object]]:
+    """``(name, annotation or None, default)`` of every setting of a library
+    object: a dataclass's fields, a dataclass instance's values, a function's
+    arguments (``inspect.Parameter.empty``: no default) or a module's
+    ``ITERATIONS``. The annotations are what :mod:`pijax.runner.check` checks
+    config values against."""
     if inspect.ismodule(src):  # pijax.pi_control.ITERATIONS
-        return [("iterations", src.ITERATIONS)]
-    if dataclasses.is_dataclass(src) and not isinstance(src, type):
-        return [(f.name, getattr(src, f.name)) for f in dataclasses.fields(src)]
+        hints = typing.get_type_hints(src)
+        return [("iterations", hints.get("ITERATIONS"), src.ITERATIONS)]
+    instance = dataclasses.is_dataclass(src) and not isinstance(src, type)
+    hints = typing.get_type_hints(type(src) if instance else src)
     if dataclasses.is_dataclass(src):
-        return [(f.name, f.default) for f in dataclasses.fields(src)]
+        fields = dataclasses.fields(src)
+        values = [getattr(src, f.name) if instance else f.default for f in fields]
+        return [
+            (f.name, hints.get(f.name), v) for f, v in zip(fields, values, strict=True)
+        ]
+    params = inspect.signature(src).parameters.values()
     return [
-        (p.name, p.default)
-        for p in inspect.signature(src).parameters.values()
-        if p.default is not inspect.Parameter.empty
+        (p.name, hints.get(p.name), p.default)
+        for p in params
+        if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
+    ]
+
+
+def _items(src) -> list[tuple[str, object]]:
+    """``(name, default)`` of the settings of ``src`` that have a default."""
+    return [
+        (name, default)
+        for name, _, default in settings_of(src)
+        if default not in (inspect.Parameter.empty, dataclasses.MISSING)
     ]
 
 
