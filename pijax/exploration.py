@@ -29,8 +29,9 @@ import jax.numpy as jnp
 import numpy as np
 
 # An exploration std as a setting: one number, one per DOF or block ``[D]``,
-# or per block and basis function ``[D, B]`` (pijax._validate.per_block).
-Noise = float | Sequence[float] | Sequence[Sequence[float]]
+# or per block and basis function ``[D, B]``; the params builder checks the
+# shape against the task (pijax._validate.per_block).
+Noise = float | Sequence[float] | np.ndarray
 
 NOISE_MODES = ("active_basis", "constant", "per_step")
 HELD_MODES = ("active_basis", "constant")  # noise held per basis function

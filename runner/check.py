@@ -18,8 +18,12 @@ default value. The rule, stricter than OmegaConf's typed nodes:
   written ``null``, so such a key also takes ``null``);
 - ``X | None`` is ``null`` or an ``X``; a union takes the first member that
   fits; ``Sequence[X]`` is a non-empty list of ``X``; ``tuple[X, Y]`` a list
-  of exactly that many; ``Mapping[str, X]`` a mapping of names to ``X``;
-  ``Any`` anything;
+  of exactly that many; ``np.ndarray`` a number or a non-empty nested list of
+  numbers of any shape (the library checks the shape against the task);
+  ``Mapping[str, X]`` a mapping of names to ``X``; ``Any`` anything;
+- a ``task`` key that no annotation names is left to the task registry and
+  the constructor (:func:`pijax.envs.check_task_keys`, the settings' own
+  check), which refuse it naming the task's valid keys;
 - a key the node needs cannot be removed (``~key``).
 
 Ranges stay in the library's constructors and params builders (and in
@@ -38,6 +42,7 @@ import typing
 from dataclasses import MISSING
 from typing import Any
 
+import numpy as np
 from pijax.runner import schema
 
 INT32 = 2**31  # JAX's default integers: counts and sizes below this
@@ -160,7 +165,7 @@ def required(base: str) -> set[str]:
 def _describe(tp) -> str:
     origin, args = typing.get_origin(tp), typing.get_args(tp)
     if origin in (typing.Union, types.UnionType):
-        parts = sorted(args, key=lambda a: a is not type(None))
+        parts = sorted(args, key=lambda a: a is type(None))
         return " or ".join(_describe(a) for a in parts)
     if tp is type(None):
         return "null"
@@ -172,6 +177,8 @@ def _describe(tp) -> str:
         return "a number"
     if tp is str:
         return "a string"
+    if tp is np.ndarray:
+        return "a list of numbers of any shape"
     if origin is tuple and args and args[-1] is not Ellipsis:
         return f"a list of {len(args)} {_plural(args[0])}"
     if origin in (tuple, list, cabc.Sequence):
@@ -225,6 +232,10 @@ def _convert(value, tp, key: str):
             except _Mismatch:
                 continue
         raise _Mismatch
+    if tp is np.ndarray:
+        if isinstance(value, list) and value:
+            return [_convert(v, float | np.ndarray, key) for v in value]
+        raise _Mismatch
     if tp in _SCALARS:
         if not _SCALARS[tp](value):
             raise _Mismatch
@@ -272,10 +283,14 @@ def check_value(key: str, value, tp):
         raise ValueError(f"{key} must be {_describe(tp)}, got {value!r}") from None
 
 
-def check_node(prefix: str, node: dict, types_: dict, needed: set[str]) -> dict:
+def check_node(
+    prefix: str, node: dict, types_: dict, needed: set[str], keep_unknown=False
+) -> dict:
     """Every key of ``node`` against ``types_``; ``needed`` keys must be there.
 
-    ``prefix`` names the node in messages (``algo``, ``task``; ``""``: root)."""
+    ``prefix`` names the node in messages (``algo``, ``task``; ``""``: root);
+    ``keep_unknown``: keys ``types_`` does not name are passed on as they are
+    (a task's: its registry and constructor refuse them), else refused."""
     for key in sorted(needed):
         if key not in node:
             name = f"{prefix}.{key}" if prefix else key
@@ -285,6 +300,9 @@ def check_node(prefix: str, node: dict, types_: dict, needed: set[str]) -> dict:
     out = {}
     for key, value in node.items():
         name = f"{prefix}.{key}" if prefix else key
+        if key not in types_ and keep_unknown:
+            out[key] = value
+            continue
         if key not in types_:
             shown = name if prefix else repr(name)
             raise ValueError(

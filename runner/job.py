@@ -54,7 +54,9 @@ def check_config(cfg: dict, choices: dict | None = None) -> dict:
     :mod:`pijax.runner.schema` generates their base files from), the root keys
     against :class:`pijax.runner.check.RootConfig`. Booleans are
     ``true``/``false``, integers are integers below ``2**31``, numbers are
-    finite; unknown keys are refused and needed ones cannot be removed. Ranges
+    finite; unknown keys are refused (a task's by its registry,
+    :func:`pijax.envs.check_task_keys`, or its constructor) and needed ones
+    cannot be removed. Ranges
     are the library's (checked when :func:`build` constructs its objects) and
     :class:`~pijax.runner.check.RootConfig`'s.
 
@@ -87,10 +89,11 @@ def check_config(cfg: dict, choices: dict | None = None) -> dict:
         )
     bases = {"task": f"task/{task_name}", "algo": schema.ALGO_BASES[algo_name]}
     out = check.check_root(cfg)
+    envs.check_task_keys(task_name, cfg["task"])  # the task's valid keys
     for group, base in bases.items():
-        out[group] = check.check_node(
-            group, cfg[group], *check.group_types(group, base)
-        )
+        types, needed = check.group_types(group, base)
+        keep = group == "task"  # left to the task's constructor
+        out[group] = check.check_node(group, cfg[group], types, needed, keep)
     return {k: out.get(k, v) for k, v in cfg.items()}
 
 

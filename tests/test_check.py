@@ -15,6 +15,7 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 
+import numpy as np
 import pytest
 from helpers import CONFIGS, composed
 from omegaconf import OmegaConf
@@ -67,6 +68,8 @@ def test_types_are_strict_where_omegaconf_is_loose():
         ([1.0, 2.0, 3.0], tuple[float, float]),
         ({"a": "x"}, Mapping[str, float]),
         ([[1.0]], float | Sequence[float]),
+        ([], np.ndarray),
+        ([1.0, "a"], np.ndarray),
     ]:
         with pytest.raises(ValueError, match=r"k(\.a)? must be"):
             v("k", bad, tp)
@@ -78,6 +81,7 @@ def test_types_are_strict_where_omegaconf_is_loose():
     union = float | Sequence[float] | Sequence[Sequence[float]]
     assert v("k", 3, union) == 3.0
     assert v("k", [[1, 2], [3]], union) == [[1.0, 2.0], [3.0]]  # ragged: library
+    assert v("k", [[[1]]], np.ndarray) == [[[1.0]]]  # any shape: the library's
     assert v("k", None, int | None) is None
     assert v("k", {"tip": [0, 1, 2]}, Mapping[str, tuple[float, float, float]]) == {
         "tip": [0.0, 1.0, 2.0]
@@ -90,7 +94,7 @@ def test_messages_name_the_key_and_the_type():
     assert str(e.value) == "task.via must be a list of 2 numbers, got [0.5, 'abc']"
     with pytest.raises(ValueError) as e:
         check.check_value("algo.gamma", "x", float | None)
-    assert str(e.value) == "algo.gamma must be null or a number, got 'x'"
+    assert str(e.value) == "algo.gamma must be a number or null, got 'x'"
 
 
 def test_a_library_default_of_infinity_takes_null():
@@ -138,5 +142,7 @@ def test_needed_keys_cannot_be_removed_and_unknown_ones_are_refused():
         check_config(composed(["task=pendulum", "algo=pi_control", "~algo.lam"]))
     with pytest.raises(ValueError, match=r"checkpoint_every cannot be removed"):
         check_config(composed(["~checkpoint_every"]))
-    with pytest.raises(ValueError, match=r"unknown key task\.pi2; valid keys: "):
-        check_config(composed(["task=door", "+task.pi2=1"]))
+    with pytest.raises(ValueError, match=r"unknown key algo\.foo; valid keys: "):
+        check_config(composed(["+algo.foo=1"]))
+    with pytest.raises(ValueError, match=r"unknown key task\.foo; valid keys: "):
+        check_config(composed(["+task.foo=1"]))  # the task registry's refusal
