@@ -35,11 +35,9 @@ from __future__ import annotations
 
 import collections.abc as cabc
 import dataclasses
-import inspect
 import math
 import types
 import typing
-from dataclasses import MISSING
 from typing import Any
 
 import numpy as np
@@ -154,7 +152,7 @@ def required(base: str) -> set[str]:
     keys = set(schema.node(base))
     for src in sources:
         for name, _, default in schema.settings_of(src):
-            if name not in skip and default in (inspect.Parameter.empty, MISSING):
+            if name not in skip and schema.no_default(default):
                 keys.add(schema.RENAMES.get(name, name))
     return keys
 

@@ -238,11 +238,12 @@ def settings_of(src) -> list[tuple[str, object, object]]:
 
 def _items(src) -> list[tuple[str, object]]:
     """``(name, default)`` of the settings of ``src`` that have a default."""
-    return [
-        (name, default)
-        for name, _, default in settings_of(src)
-        if default not in (inspect.Parameter.empty, dataclasses.MISSING)
-    ]
+    return [(n, d) for n, _, d in settings_of(src) if not no_default(d)]
+
+
+def no_default(default) -> bool:
+    """Whether :func:`settings_of` says a setting has no default."""
+    return default is inspect.Parameter.empty or default is dataclasses.MISSING
 
 
 def library_defaults(base: str) -> dict:
