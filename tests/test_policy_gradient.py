@@ -9,6 +9,8 @@ exploration is ``diag(1 / sigma^2)`` for ``constant`` noise.
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -72,8 +74,9 @@ THETA = jnp.full((D, B), 0.3)
 SIGMA = jnp.array([[0.05, 0.1, 0.2], [0.3, 0.15, 0.4]])
 
 
+@functools.cache  # the same array for every test: compiled and computed once
 def true_gradient():
-    return jax.grad(lambda th: noiseless_cost(TASK, th))(THETA)
+    return jax.jit(jax.grad(lambda th: noiseless_cost(TASK, th)))(THETA)
 
 
 def make_ctx(
@@ -86,8 +89,10 @@ def make_ctx(
     return EstimatorContext(THETA, SIGMA, onset, per_block, score, to_go)
 
 
+@functools.partial(jax.jit, static_argnames=("mode", "K", "M", "seed"))
 def draw_batches(mode: str, K: int, M: int, seed: int = 0) -> Batch:
-    """``M`` independent batches of ``K`` rollouts (leading axis ``M``)."""
+    """``M`` independent batches of ``K`` rollouts (leading axis ``M``),
+    compiled (op by op the batched roll-outs dominated the file's time)."""
 
     def one(key):
         eps = sample_eps(key, mode, SIGMA, TASK.activation, K)
