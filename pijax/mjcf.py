@@ -456,7 +456,12 @@ def cost(
         joint_targets: ``{joint name: q}`` (hinge / slide ``qpos``).
         control_weight: ``r``, a number or ``[nu]`` (one per actuator), > 0.
         velocity_weight: ``w_v >= 0`` on every ``qvel``.
-        target_weight: ``w_e >= 0``, the targets along the way (0: at the end only).
+        target_weight: ``w_e >= 0``, the targets along the way. 0: at the end
+            only; the running term then reads no kinematics (the solvers
+            expand its second derivatives at every step: with an MJX
+            kinematics tree most of their compile time) and ``params`` has no
+            ``"w_e"`` (a weight along the way is a structural choice, made
+            here, not a swept number).
         terminal_weight: ``w_T >= 0``.
         terminal_velocity_weight: ``w_tv >= 0`` (to arrive at rest).
 
@@ -511,9 +516,10 @@ def cost(
 
     def running(x, u, t, p):
         qd = x[nq : nq + nv]
-        return 0.5 * (
-            p["w_e"] * error(x, p) + jnp.sum(p["r"] * u**2) + p["w_v"] * qd @ qd
-        )
+        effort = jnp.sum(p["r"] * u**2) + p["w_v"] * qd @ qd
+        if "w_e" not in p:  # targets at the end only: no kinematics to expand
+            return 0.5 * effort
+        return 0.5 * (p["w_e"] * error(x, p) + effort)
 
     def terminal(x, p):
         qd = x[nq : nq + nv]
@@ -526,10 +532,11 @@ def cost(
         "joint_targets": jnp.asarray(q_joint[:, 0], dtype),
         "r": jnp.broadcast_to(jnp.asarray(r, dtype), (model.nu,)),
         "w_v": jnp.asarray(velocity_weight, dtype),
-        "w_e": jnp.asarray(target_weight, dtype),
         "w_T": jnp.asarray(terminal_weight, dtype),
         "w_tv": jnp.asarray(terminal_velocity_weight, dtype),
     }
+    if target_weight > 0:  # else the running term holds no target error
+        params["w_e"] = jnp.asarray(target_weight, dtype)
     return Cost(running, terminal, params)
 
 

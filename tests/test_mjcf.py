@@ -205,16 +205,15 @@ def test_third_party_models_step_and_place_frames_as_native_mujoco(name):
 
 def test_cost_is_its_formula_with_native_kinematics(arm):
     target, q_target = np.array([0.3, 0.0, -0.1]), 0.4
-    c = mjcf.cost(
-        arm,
+    kw = dict(
         site_targets={"tip": target},
         joint_targets={"elbow": q_target},
         control_weight=[0.1, 0.2],
         velocity_weight=0.3,
-        target_weight=2.0,
         terminal_weight=50.0,
         terminal_velocity_weight=0.5,
     )
+    c = mjcf.cost(arm, target_weight=2.0, **kw)
     x = np.array([0.7, -0.4, 1.5, -2.0])
     u = np.array([1.0, -3.0])
     data = mujoco.MjData(arm)
@@ -233,6 +232,23 @@ def test_cost_is_its_formula_with_native_kinematics(arm):
     )
     assert errors["site:tip"] == pytest.approx(np.sqrt(e - (x[1] - q_target) ** 2))
     assert errors["joint:elbow"] == pytest.approx(abs(x[1] - q_target))
+    # target_weight 0 (the default: at the end only): the running term is the
+    # effort alone, reads no kinematics (no site position in its program) and
+    # has no weight along the way to sweep; the terminal term is unchanged
+    c0 = mjcf.cost(arm, **kw)
+    assert "w_e" not in c0.params
+    got_l0, got_h0 = (float(v) for v in both(jnp.asarray(x), jnp.asarray(u), c0.params))
+    np.testing.assert_allclose(got_l0, running - e, rtol=1e-6)
+    np.testing.assert_allclose(got_h0, terminal, rtol=1e-6)
+    n_eqns = [
+        len(
+            jax.make_jaxpr(lambda x, k=k: k.running(x, jnp.asarray(u), 0, k.params))(
+                jnp.asarray(x)
+            ).jaxpr.eqns
+        )
+        for k in (c0, c)
+    ]
+    assert n_eqns[0] * 5 < n_eqns[1]  # the kinematics tree is the bulk
 
 
 @pytest.mark.parametrize(

@@ -91,8 +91,12 @@ print("sites:", mjcf.names(model, "site"), "joints:", mjcf.names(model, "joint")
 # `mjcf.cost` builds `l = 1/2 (w_e e(x) + r |u|^2 + w_v |qvel|^2)` and
 # `h = 1/2 w_T (e(x) + w_tv |qvel|^2)` where `e(x)` is the squared distance of
 # the targeted sites from their targets. The running cost is charged as
-# `dt * l` per step (thesis eq. 8.2), even for this discrete step. A name the
-# model does not have is refused in one line that lists the valid ones:
+# `dt * l` per step (thesis eq. 8.2), even for this discrete step. With the
+# default `target_weight=0` the hand must be at the target at the end only:
+# the running term then reads no kinematics, and the solvers below expand the
+# kinematics' second derivatives for the terminal term only (most of their
+# compile time otherwise). A name the model does not have is refused in one
+# line that lists the valid ones:
 
 # %%
 TARGET = np.array([0.3, 0.0, 0.1])  # to the side and above the shoulder
@@ -113,36 +117,6 @@ hand_pos = jax.jit(lambda q: mjcf.site_pos(model, mjcf.kinematics(model, q), "ha
 print("hand at rest:", np.asarray(hand_pos(jnp.zeros(model.nq))))
 
 # %% [markdown]
-# The solvers differentiate the cost twice at every step, and a term with a
-# zero weight is differentiated all the same. `mjcf.cost`'s running term reads
-# the kinematics for targets along the way (`target_weight`, 0 by default:
-# here the hand must be at the target at the end only); this task's running
-# term is then the torque and velocity penalty alone: the same number without
-# the kinematics, whose second derivatives the solvers below then compile for
-# the terminal term only. The terminal term keeps `mjcf.cost`'s, through MJX
-# kinematics:
-
-# %%
-nq, nv = model.nq, model.nv
-
-
-def running(x, u, t, p):
-    """``mjcf.cost``'s running term at ``target_weight = 0``: no kinematics."""
-    qd = x[nq : nq + nv]
-    return 0.5 * (jnp.sum(p["r"] * u**2) + p["w_v"] * qd @ qd)
-
-
-rng = np.random.default_rng(0)
-xs = rng.normal(size=(5, mjcf.n_state(model)))
-us = rng.normal(size=(5, model.nu))
-both = [jax.jit(jax.vmap(f, (0, 0, None, None))) for f in (cost.running, running)]
-print(
-    "max |mjcf.cost running - torques only| at 5 random states:",
-    np.max(np.abs(np.subtract(*(f(xs, us, 0, cost.params) for f in both)))),
-)
-cost = cost._replace(running=running)
-
-# %% [markdown]
 # ## iLQG
 #
 # iLQG (thesis Table 8.1) takes a noise model `F(x, u)`: here a torque noise
@@ -157,6 +131,8 @@ cost = cost._replace(running=running)
 # %%
 T = 80  # 0.8 s
 x0 = mjcf.initial_state(model)
+nq = model.nq
+
 
 rest = mujoco.MjData(model)  # the inverse inertia at rest (held fixed: a sketch)
 mujoco.mj_forward(model, rest)
