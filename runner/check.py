@@ -114,12 +114,10 @@ NODE_KEYS = {
 
 def unannotated(base: str) -> list[str]:
     """Settings of ``base``'s library objects that state no type."""
-    sources, skip, _ = schema._sources(base)
     return [
-        f"{getattr(src, '__qualname__', type(src).__qualname__)}.{name}"
-        for src in sources
-        for name, tp, _ in schema.settings_of(src)
-        if name not in skip and tp is None
+        f"{getattr(s.source, '__qualname__', type(s.source).__qualname__)}.{s.name}"
+        for s in schema.base_settings(base)
+        if s.annotation is None
     ]
 
 
@@ -128,17 +126,14 @@ def key_types(base: str) -> dict[str, object]:
     ``task/pendulum``...): the library's annotations, ``| None`` where the
     library's default is infinity (written ``null``), and the runner's keys of
     the family (:data:`pijax.runner.schema.RUNNER_TYPES`)."""
-    sources, skip, _ = schema._sources(base)
     out: dict[str, object] = {}
-    for src in sources:
-        for name, tp, default in schema.settings_of(src):
-            if name in skip:
-                continue
-            if tp is None:
-                raise TypeError(f"{name} of {src!r} has no type annotation")
-            if isinstance(default, float) and math.isinf(default):
-                tp = tp | None
-            out[schema.RENAMES.get(name, name)] = tp
+    for s in schema.base_settings(base):
+        if s.annotation is None:
+            raise TypeError(f"{s.name} of {s.source!r} has no type annotation")
+        tp = s.annotation
+        if isinstance(s.default, float) and math.isinf(s.default):
+            tp = tp | None
+        out[s.key] = tp
     runner = schema.RUNNER_TYPES.get(base)
     if runner is not None:
         out.update(typing.get_type_hints(runner))
@@ -148,12 +143,8 @@ def key_types(base: str) -> dict[str, object]:
 def required(base: str) -> set[str]:
     """Keys a ``base`` node must hold: its generated defaults and the library's
     settings without a default (``lam``, ``noise``: its file gives them)."""
-    sources, skip, _ = schema._sources(base)
     keys = set(schema.node(base))
-    for src in sources:
-        for name, _, default in schema.settings_of(src):
-            if name not in skip and schema.no_default(default):
-                keys.add(schema.RENAMES.get(name, name))
+    keys |= {s.key for s in schema.base_settings(base) if schema.no_default(s.default)}
     return keys
 
 

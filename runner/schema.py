@@ -236,28 +236,45 @@ def settings_of(src) -> list[tuple[str, object, object]]:
     ]
 
 
-def _items(src) -> list[tuple[str, object]]:
-    """``(name, default)`` of the settings of ``src`` that have a default."""
-    return [(n, d) for n, _, d in settings_of(src) if not no_default(d)]
-
-
 def no_default(default) -> bool:
     """Whether :func:`settings_of` says a setting has no default."""
     return default is inspect.Parameter.empty or default is dataclasses.MISSING
 
 
+class Setting(typing.NamedTuple):
+    """One library setting behind a base node (:func:`base_settings`)."""
+
+    source: object  # the library object that states it
+    name: str  # its name there
+    key: str  # its config key (RENAMES)
+    annotation: object  # its type annotation, None where it states none
+    default: object  # its default there (see no_default)
+
+
+def base_settings(base: str) -> list[Setting]:
+    """The settings of the library objects behind ``base`` (an algorithm base
+    or ``task/<name>``), less the names its sources skip: what
+    :func:`library_defaults` writes and :mod:`pijax.runner.check` types."""
+    sources, skip, _ = _sources(base)
+    return [
+        Setting(src, name, RENAMES.get(name, name), tp, default)
+        for src in sources
+        for name, tp, default in settings_of(src)
+        if name not in skip
+    ]
+
+
 def library_defaults(base: str) -> dict:
-    """``{config key: default}`` of the library objects behind ``base``
-    (arguments without a default, such as ``lam`` or ``noise``, are left out:
-    the algorithm's file must give them)."""
-    sources, skip, overlay = _sources(base)
-    out: dict = {}
-    for src in sources:
-        for name, default in _items(src):
-            if name not in skip:
-                value = overlay.get(name, default)
-                out[RENAMES.get(name, name)] = _plain_default(value)
-    return out
+    """``{config key: default}`` of the library objects behind ``base``, a
+    learner entry's ``defaults`` over its library's (arguments without a
+    default, such as ``lam`` or ``noise``, are left out: the algorithm's file
+    must give them)."""
+    overlay = _sources(base)[2]
+    return {
+        s.key: _plain_default(overlay.get(s.name, s.default))
+        for s in base_settings(base)
+        if not no_default(s.default)
+    }
 
 
 def node(base: str) -> dict:
