@@ -175,18 +175,22 @@ def _native_fd_host(model, eps):
 FD_EPS = 1e-6  # step of native_fd (mjd_transitionFD)
 
 
-def native_fd_host(native: NativeModel, eps: float, dtype) -> HostFunction:
-    """``native_fd`` 's host callback ``(X, U) -> (A, B)`` in ``dtype``, named
-    by its recipe (model digest, step, dtype) so that a later process can
-    bind it to a loaded executable without tracing (:mod:`pijax._xla`)."""
-    host = _native_fd_host(native.model, eps)
+def _named(kind: str, host, native: NativeModel, dtype, **steps) -> HostFunction:
+    """``host``'s arrays in ``dtype``, as a :class:`pijax._xla.HostFunction`
+    named by its recipe (``kind``, model digest, ``steps``, dtype) so that a
+    later process can bind it to a loaded executable without tracing."""
     dtype = np.dtype(dtype)
 
     def cb(X, U):
-        A, B = host(X, U)
-        return A.astype(dtype), B.astype(dtype)
+        return tuple(a.astype(dtype) for a in host(X, U))
 
-    return HostFunction(cb, "native_fd", model=native.digest, eps=eps, dtype=dtype.name)
+    return HostFunction(cb, kind, model=native.digest, dtype=dtype.name, **steps)
+
+
+def native_fd_host(native: NativeModel, eps: float, dtype) -> HostFunction:
+    """``native_fd`` 's host callback ``(X, U) -> (A, B)`` in ``dtype``."""
+    host = _native_fd_host(native.model, eps)
+    return _named("native_fd", host, native, dtype, eps=eps)
 
 
 def _native_fd(problem, X, U, ts, params, order, batch_size):
@@ -295,16 +299,9 @@ def _native_fd2(problem, X, U, ts, params, order, batch_size):
 
 def native_fd2_host(native: NativeModel, eps: float, outer: float, dtype):
     """``native_fd2`` 's host callback ``(X, U) -> (A, B, fxx, fxu, fuu)`` in
-    ``dtype``, named by its recipe as :func:`native_fd_host`."""
+    ``dtype``."""
     host = _native_fd2_host(native.model, eps, outer)
-    dtype = np.dtype(dtype)
-
-    def cb(X, U):
-        return tuple(a.astype(dtype) for a in host(X, U))
-
-    return HostFunction(
-        cb, "native_fd2", model=native.digest, eps=eps, outer=outer, dtype=dtype.name
-    )
+    return _named("native_fd2", host, native, dtype, eps=eps, outer=outer)
 
 
 def _rebuild(make, steps):
